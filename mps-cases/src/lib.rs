@@ -1,0 +1,174 @@
+//! # mps-cases: the paper's benchmark cases, their geometry and their probes
+//!
+//! Each case ([`Case`]) builds a [`Scene`] (particles + solver parameters) at a resolution,
+//! declares its probes, and turns the finished probe tables into [`Metric`] rows scored
+//! against analytic or published references. [`run_case`] is the one driver every case
+//! shares; it never branches on the turbulence closure (house rule 4).
+
+pub mod geometry;
+pub mod probes;
+pub mod still_water;
+
+use mps_core::body::RigidBody;
+use mps_core::math::Real;
+use mps_core::{ClosureSpec, MpsError, OperatorVariant, ParticleSet, Simulation, SolverParams};
+use probes::{Diagnostics, Probe, ProbeTable};
+use std::time::Instant;
+
+/// Errors of case construction and runs.
+#[derive(thiserror::Error, Debug)]
+pub enum CaseError {
+    /// Unknown case name.
+    #[error("unknown case '{0}' (expected one of: {1})")]
+    UnknownCase(String, String),
+    /// Invalid option.
+    #[error("invalid option: {0}")]
+    InvalidOption(String),
+    /// The solver failed.
+    #[error(transparent)]
+    Solver(#[from] MpsError),
+}
+
+/// A ready-to-run scene.
+pub struct Scene {
+    /// Initial particles.
+    pub particles: ParticleSet,
+    /// Solver parameters (closure and variant are set by the runner).
+    pub params: SolverParams,
+    /// Moving bodies.
+    pub bodies: Vec<RigidBody>,
+    /// Default end time (s).
+    pub end_time: Real,
+}
+
+/// One metric of a run: a row of `metrics.csv` without the run key.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Metric {
+    /// Metric name, e.g. `bed_pressure_mean_rel_error`.
+    pub metric: String,
+    /// Measured value.
+    pub value: Real,
+    /// Reference value, if any.
+    pub reference: Option<Real>,
+    /// Relative error `(value - reference)/reference`, if meaningful.
+    pub rel_error: Option<Real>,
+    /// Unit of `value` (`1` for dimensionless).
+    pub unit: String,
+    /// Where the reference comes from.
+    pub source: String,
+}
+
+impl Metric {
+    /// A metric without reference.
+    pub fn plain(metric: &str, value: Real, unit: &str, source: &str) -> Self {
+        Self { metric: metric.into(), value, reference: None, rel_error: None, unit: unit.into(), source: source.into() }
+    }
+    /// A metric with a reference; the relative error is computed.
+    pub fn against(metric: &str, value: Real, reference: Real, unit: &str, source: &str) -> Self {
+        let rel = if reference != 0.0 { Some((value - reference) / reference) } else { None };
+        Self { metric: metric.into(), value, reference: Some(reference), rel_error: rel, unit: unit.into(), source: source.into() }
+    }
+}
+
+/// Options of one run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunOptions {
+    /// Turbulence closure.
+    pub closure: ClosureSpec,
+    /// Operator variant.
+    pub variant: OperatorVariant,
+    /// Resolution factor: 1 = the paper's spacing, 2 = half the spacing, ...
+    pub resolution: Real,
+    /// End time (s); `None` = the case default.
+    pub end_time: Option<Real>,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self { closure: ClosureSpec::None, variant: OperatorVariant::HigherOrder, resolution: 1.0, end_time: None }
+    }
+}
+
+/// Everything a run produced.
+#[derive(Clone, Debug, Default)]
+pub struct RunOutput {
+    /// Probe tables.
+    pub tables: Vec<ProbeTable>,
+    /// Metrics (including `particles`, `steps`, `wall_time_s`).
+    pub metrics: Vec<Metric>,
+}
+
+/// A benchmark case of the paper.
+pub trait Case: Sync {
+    /// CLI name, e.g. `still-water`.
+    fn id(&self) -> &'static str;
+    /// Human title with the paper section.
+    fn title(&self) -> &'static str;
+    /// Builds the scene at resolution factor `resolution`.
+    fn build(&self, resolution: Real) -> Result<Scene, CaseError>;
+    /// The probes of a run.
+    fn probes(&self, scene: &Scene) -> Vec<Box<dyn Probe>>;
+    /// Metrics from the finished tables.
+    fn metrics(&self, scene_params: &SolverParams, end_time: Real, tables: &[ProbeTable]) -> Vec<Metric>;
+}
+
+/// Every case, in report order.
+pub fn all_cases() -> Vec<Box<dyn Case>> {
+    vec![Box::new(still_water::StillWater)]
+}
+
+/// Looks a case up by CLI name.
+pub fn case_by_id(id: &str) -> Result<Box<dyn Case>, CaseError> {
+    let all = all_cases();
+    let names: Vec<&str> = all.iter().map(|c| c.id()).collect();
+    let joined = names.join(", ");
+    all.into_iter().find(|c| c.id() == id).ok_or_else(|| CaseError::UnknownCase(id.into(), joined))
+}
+
+/// Runs a case: builds the scene, steps to the end time landing on every probe stop time,
+/// samples the probes after every step, and computes the metrics. `progress(t, t_end)` is
+/// called after every step.
+pub fn run_case(
+    case: &dyn Case,
+    opts: &RunOptions,
+    mut progress: impl FnMut(Real, Real),
+) -> Result<RunOutput, CaseError> {
+    if !(opts.resolution.is_finite() && opts.resolution > 0.0) {
+        return Err(CaseError::InvalidOption(format!("resolution must be > 0, got {}", opts.resolution)));
+    }
+    let mut scene = case.build(opts.resolution)?;
+    opts.variant.apply(&mut scene.params);
+    scene.params.closure = opts.closure;
+    let end = opts.end_time.unwrap_or(scene.end_time);
+    if !(end.is_finite() && end > 0.0) {
+        return Err(CaseError::InvalidOption(format!("end time must be > 0 s, got {end}")));
+    }
+    let mut probes = case.probes(&scene);
+    probes.push(Box::new(Diagnostics::default()));
+    let mut stops: Vec<Real> = probes.iter().flat_map(|p| p.stop_times()).filter(|&t| t < end).collect();
+    stops.push(end);
+    stops.sort_by(|a, b| a.total_cmp(b));
+    let params = scene.params.clone();
+    let n_particles = scene.particles.len();
+    let bodies = std::mem::take(&mut scene.bodies);
+    let mut sim = Simulation::new(scene.particles, scene.params)?;
+    for b in bodies {
+        sim.add_body(b);
+    }
+    let clock = Instant::now();
+    for &stop in &stops {
+        sim.run_until(stop, |s, _| {
+            for p in probes.iter_mut() {
+                p.sample(s);
+            }
+            progress(s.t, end);
+        })?;
+    }
+    let wall = clock.elapsed().as_secs_f64();
+    let tables: Vec<ProbeTable> = probes.into_iter().flat_map(|p| p.finish()).collect();
+    let mut metrics = case.metrics(&params, end, &tables);
+    metrics.push(Metric::plain("particles", n_particles as Real, "1", "run"));
+    metrics.push(Metric::plain("steps", sim.steps as Real, "1", "run"));
+    metrics.push(Metric::plain("wall_time_s", wall, "s", "run"));
+    Ok(RunOutput { tables, metrics })
+}

@@ -1,0 +1,185 @@
+//! Probes: quantities sampled from a running simulation and returned as tables.
+//!
+//! A probe never changes the simulation. Each probe produces one [`ProbeTable`] whose columns
+//! carry their unit; the harness writes it as `probes/<name>.csv`.
+
+use mps_core::math::Real;
+use mps_core::{ParticleKind, Simulation};
+
+/// A named table of samples with units in the header.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct ProbeTable {
+    /// File stem, e.g. `bed_pressure`.
+    pub name: String,
+    /// Column names with units, e.g. `("t", "s")`.
+    pub columns: Vec<(String, String)>,
+    /// Rows of values, one per sample.
+    pub rows: Vec<Vec<Real>>,
+}
+
+impl ProbeTable {
+    /// An empty table.
+    pub fn new(name: &str, columns: &[(&str, &str)]) -> Self {
+        Self {
+            name: name.into(),
+            columns: columns.iter().map(|(a, b)| (a.to_string(), b.to_string())).collect(),
+            rows: Vec::new(),
+        }
+    }
+
+    /// Values of one column.
+    pub fn column(&self, name: &str) -> Option<Vec<Real>> {
+        let k = self.columns.iter().position(|c| c.0 == name)?;
+        Some(self.rows.iter().map(|r| r[k]).collect())
+    }
+
+    /// CSV header: `t [s],p [Pa]`.
+    pub fn header(&self) -> Vec<String> {
+        self.columns.iter().map(|(n, u)| format!("{n} [{u}]")).collect()
+    }
+}
+
+/// A probe sampled after every step.
+pub trait Probe: Send {
+    /// Times (s) at which the run must land exactly (e.g. a profile time).
+    fn stop_times(&self) -> Vec<Real> {
+        Vec::new()
+    }
+    /// Records a sample of the current state.
+    fn sample(&mut self, sim: &Simulation);
+    /// The finished table(s).
+    fn finish(self: Box<Self>) -> Vec<ProbeTable>;
+}
+
+/// Pressure of the solid wall particle nearest to a point, over time (e.g. the bed pressure
+/// at x = 0.1 m of paper Fig. 2). The particle is chosen once, at the first sample.
+pub struct WallPressure {
+    x: Real,
+    y: Real,
+    particle: Option<usize>,
+    table: ProbeTable,
+}
+
+impl WallPressure {
+    /// Probe at `(x, y)` (m), written to `probes/<name>.csv`.
+    pub fn new(name: &str, x: Real, y: Real) -> Self {
+        Self {
+            x,
+            y,
+            particle: None,
+            table: ProbeTable::new(name, &[("t", "s"), ("p", "Pa"), ("x", "m"), ("y", "m")]),
+        }
+    }
+}
+
+impl Probe for WallPressure {
+    fn sample(&mut self, sim: &Simulation) {
+        let p = &sim.particles;
+        let i = *self.particle.get_or_insert_with(|| {
+            (0..p.len())
+                .filter(|&i| p.kind[i] == ParticleKind::Wall)
+                .min_by(|&a, &b| {
+                    let da = (p.pos[a].x - self.x).powi(2) + (p.pos[a].y - self.y).powi(2);
+                    let db = (p.pos[b].x - self.x).powi(2) + (p.pos[b].y - self.y).powi(2);
+                    da.total_cmp(&db)
+                })
+                .unwrap_or(0)
+        });
+        self.table.rows.push(vec![sim.t, p.pressure[i], p.pos[i].x, p.pos[i].y]);
+    }
+    fn finish(self: Box<Self>) -> Vec<ProbeTable> {
+        vec![self.table]
+    }
+}
+
+/// Pressure of fluid (and wall) particles in the column `|x_i - x| < l0/2` at given times
+/// (paper Fig. 3), sorted by height.
+pub struct ColumnProfile {
+    x: Real,
+    times: Vec<Real>,
+    next: usize,
+    table: ProbeTable,
+}
+
+impl ColumnProfile {
+    /// Profile along the vertical line `x` (m) at each of `times` (s).
+    pub fn new(name: &str, x: Real, times: Vec<Real>) -> Self {
+        Self {
+            x,
+            times,
+            next: 0,
+            table: ProbeTable::new(name, &[("t", "s"), ("y", "m"), ("p", "Pa"), ("kind", "0=fluid,1=wall")]),
+        }
+    }
+}
+
+impl Probe for ColumnProfile {
+    fn stop_times(&self) -> Vec<Real> {
+        self.times.clone()
+    }
+    fn sample(&mut self, sim: &Simulation) {
+        while self.next < self.times.len() && sim.t >= self.times[self.next] - 1e-9 {
+            let p = &sim.particles;
+            let half = 0.5 * sim.params.l0;
+            let mut rows: Vec<Vec<Real>> = (0..p.len())
+                .filter(|&i| p.kind[i] != ParticleKind::Dummy && (p.pos[i].x - self.x).abs() < half)
+                .map(|i| {
+                    let k = if p.kind[i] == ParticleKind::Fluid { 0.0 } else { 1.0 };
+                    vec![sim.t, p.pos[i].y, p.pressure[i], k]
+                })
+                .collect();
+            rows.sort_by(|a, b| a[1].total_cmp(&b[1]));
+            self.table.rows.extend(rows);
+            self.next += 1;
+        }
+    }
+    fn finish(self: Box<Self>) -> Vec<ProbeTable> {
+        vec![self.table]
+    }
+}
+
+/// Per-step solver diagnostics: dt, PPE iterations and residual, speed, surface count.
+pub struct Diagnostics {
+    table: ProbeTable,
+}
+
+impl Default for Diagnostics {
+    fn default() -> Self {
+        Self {
+            table: ProbeTable::new(
+                "diagnostics",
+                &[
+                    ("t", "s"),
+                    ("dt", "s"),
+                    ("max_speed", "m/s"),
+                    ("ppe_iterations", "1"),
+                    ("ppe_rel_residual", "1"),
+                    ("surface_particles", "1"),
+                    ("max_nu_t", "m^2/s"),
+                    ("nu_t_capped", "1"),
+                    ("collisions", "1"),
+                ],
+            ),
+        }
+    }
+}
+
+impl Probe for Diagnostics {
+    fn sample(&mut self, sim: &Simulation) {
+        let r = &sim.last;
+        self.table.rows.push(vec![
+            r.t,
+            r.dt,
+            r.max_speed,
+            r.ppe.iterations as Real,
+            r.ppe.rel_residual,
+            r.n_surface as Real,
+            r.closure.max_nu_t,
+            r.closure.capped as Real,
+            r.collisions as Real,
+        ]);
+    }
+    fn finish(self: Box<Self>) -> Vec<ProbeTable> {
+        vec![self.table]
+    }
+}

@@ -1,0 +1,77 @@
+//! Time-step control (paper Eq. 31; numerics guide 1.10).
+//!
+//! `dt = min(dt_max, Cr l0 / |u|_max, Dn l0^2 / nu_eff,max)`: the Courant limit of Eq. 31 with
+//! Cr = 0.2 and the explicit-diffusion limit with diffusion number Dn = 0.2 (TinyMPS), where
+//! `nu_eff = nu + nu_t` includes the eddy viscosity.
+
+use crate::math::Real;
+
+/// Parameters of the time-step control.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TimeControl {
+    /// Largest allowed step `dt_max` (s); the paper uses 0.003 s.
+    pub dt_max: Real,
+    /// Courant number `Cr` of Eq. 31 (dimensionless).
+    pub courant: Real,
+    /// Diffusion number `nu_eff dt / l0^2` limit (dimensionless).
+    pub diffusion_number: Real,
+    /// Smallest step before the run is declared unstable (s).
+    pub dt_min: Real,
+}
+
+impl Default for TimeControl {
+    fn default() -> Self {
+        Self { dt_max: 0.003, courant: 0.2, diffusion_number: 0.2, dt_min: 1e-7 }
+    }
+}
+
+/// Which limit set the step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum DtLimit {
+    /// `dt_max`.
+    #[default]
+    Max,
+    /// The Courant condition.
+    Courant,
+    /// The diffusion limit.
+    Diffusion,
+    /// Clipped to land exactly on an output or end time.
+    Output,
+}
+
+impl TimeControl {
+    /// The step for maximum speed `u_max` (m/s) and largest effective viscosity (m^2/s).
+    pub fn dt(&self, l0: Real, u_max: Real, nu_eff_max: Real) -> (Real, DtLimit) {
+        let mut dt = self.dt_max;
+        let mut why = DtLimit::Max;
+        if u_max > 0.0 && self.courant * l0 / u_max < dt {
+            dt = self.courant * l0 / u_max;
+            why = DtLimit::Courant;
+        }
+        if nu_eff_max > 0.0 && self.diffusion_number * l0 * l0 / nu_eff_max < dt {
+            dt = self.diffusion_number * l0 * l0 / nu_eff_max;
+            why = DtLimit::Diffusion;
+        }
+        (dt, why)
+    }
+
+    /// The largest eddy viscosity the diffusion limit allows at `dt_max` (m^2/s).
+    pub fn nu_max_at_dt_max(&self, l0: Real) -> Real {
+        self.diffusion_number * l0 * l0 / self.dt_max
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn limits() {
+        let tc = TimeControl::default();
+        assert_eq!(tc.dt(0.01, 0.0, 0.0), (0.003, DtLimit::Max));
+        let (dt, w) = tc.dt(0.01, 2.0, 0.0);
+        assert!((dt - 0.001).abs() < 1e-15 && w == DtLimit::Courant);
+        let (dt, w) = tc.dt(0.005, 0.0, 1e-2);
+        assert!((dt - 5e-4).abs() < 1e-15 && w == DtLimit::Diffusion);
+    }
+}

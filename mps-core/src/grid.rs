@@ -1,0 +1,351 @@
+//! Neighbour search: a cell-linked list producing a compressed (CSR) neighbour list.
+//!
+//! The list is a Verlet list: it holds every pair closer than `cutoff = re_max + skin` at the
+//! time it was built, and the pair geometry (`r_ij`, `|r_ij|`) is refreshed cheaply from the
+//! current positions. It is rebuilt only when some particle has moved more than `skin / 2`
+//! since the last build, which guarantees that no pair within `re_max` is ever missing.
+//!
+//! Order is deterministic: for particle `i`, neighbours are listed cell by cell in a fixed
+//! 3 x 3 order and, inside a cell, by ascending index. Each `i`'s list depends on nothing but
+//! positions, so the result is the same whatever the number of threads.
+//! [`naive_neighbours`] is the brute-force twin used in tests.
+
+use crate::math::{Real, Vec2};
+use rayon::prelude::*;
+
+/// CSR neighbour list with cached pair geometry.
+#[derive(Clone, Debug, Default)]
+pub struct Neighbours {
+    /// `offsets[i]..offsets[i + 1]` indexes the pairs of particle `i`.
+    pub offsets: Vec<u32>,
+    /// Neighbour index `j` of each pair.
+    pub j: Vec<u32>,
+    /// `r_ij = r_j - r_i` of each pair at the last refresh (m).
+    pub r_ij: Vec<Vec2>,
+    /// `|r_ij|` of each pair at the last refresh (m).
+    pub dist: Vec<Real>,
+    /// The radius up to which the pair list is complete (m): the largest effective radius.
+    pub re_max: Real,
+    /// Extra list radius beyond `re_max` (m).
+    pub skin: Real,
+    /// Number of full rebuilds so far.
+    pub rebuilds: usize,
+    build_pos: Vec<Vec2>,
+    grid: CellGrid,
+}
+
+#[derive(Clone, Debug, Default)]
+struct CellGrid {
+    origin: Vec2,
+    cell: Real,
+    nx: usize,
+    ny: usize,
+    cell_start: Vec<u32>,
+    sorted: Vec<u32>,
+    cell_of: Vec<u32>,
+}
+
+/// Raw pointer that may be shared across threads; every thread writes a disjoint range.
+#[derive(Clone, Copy)]
+struct SharedMut<T>(*mut T);
+unsafe impl<T> Send for SharedMut<T> {}
+unsafe impl<T> Sync for SharedMut<T> {}
+
+impl CellGrid {
+    fn build(&mut self, pos: &[Vec2], cell: Real) {
+        let (mut lo, mut hi) = (Vec2::repeat(Real::INFINITY), Vec2::repeat(Real::NEG_INFINITY));
+        for p in pos {
+            lo = lo.inf(p);
+            hi = hi.sup(p);
+        }
+        self.origin = lo;
+        self.cell = cell;
+        self.nx = (((hi.x - lo.x) / cell).floor() as usize) + 1;
+        self.ny = (((hi.y - lo.y) / cell).floor() as usize) + 1;
+        let ncell = self.nx * self.ny;
+        self.cell_start.clear();
+        self.cell_start.resize(ncell + 1, 0);
+        self.cell_of.clear();
+        for p in pos {
+            let c = self.cell_index(p);
+            self.cell_of.push(c as u32);
+            self.cell_start[c + 1] += 1;
+        }
+        for c in 0..ncell {
+            self.cell_start[c + 1] += self.cell_start[c];
+        }
+        self.sorted.clear();
+        self.sorted.resize(pos.len(), 0);
+        // Counting sort; particles enter their cell in ascending index order.
+        let mut fill: Vec<u32> = self.cell_start[..ncell].to_vec();
+        for (i, &c) in self.cell_of.iter().enumerate() {
+            self.sorted[fill[c as usize] as usize] = i as u32;
+            fill[c as usize] += 1;
+        }
+    }
+
+    #[inline]
+    fn cell_xy(&self, p: &Vec2) -> (usize, usize) {
+        let cx = (((p.x - self.origin.x) / self.cell).floor() as usize).min(self.nx - 1);
+        let cy = (((p.y - self.origin.y) / self.cell).floor() as usize).min(self.ny - 1);
+        (cx, cy)
+    }
+
+    #[inline]
+    fn cell_index(&self, p: &Vec2) -> usize {
+        let (cx, cy) = self.cell_xy(p);
+        cy * self.nx + cx
+    }
+
+    /// Calls `f(j)` for every particle in the 3 x 3 block of cells around `p`, in fixed order.
+    #[inline]
+    fn for_each_candidate(&self, p: &Vec2, mut f: impl FnMut(u32)) {
+        let (cx, cy) = self.cell_xy(p);
+        let y0 = cy.saturating_sub(1);
+        let y1 = (cy + 1).min(self.ny - 1);
+        let x0 = cx.saturating_sub(1);
+        let x1 = (cx + 1).min(self.nx - 1);
+        for y in y0..=y1 {
+            // Cells of one row are contiguous, so the row is one slice of `sorted`.
+            let a = self.cell_start[y * self.nx + x0] as usize;
+            let b = self.cell_start[y * self.nx + x1 + 1] as usize;
+            for &j in &self.sorted[a..b] {
+                f(j);
+            }
+        }
+    }
+}
+
+impl Neighbours {
+    /// An empty list for effective radius `re_max` and Verlet skin `skin` (both m).
+    pub fn new(re_max: Real, skin: Real) -> Self {
+        Self { re_max, skin, ..Default::default() }
+    }
+
+    /// Number of particles the list was built for.
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.offsets.len().saturating_sub(1)
+    }
+
+    /// True before the first build.
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Pair range of particle `i`.
+    #[inline]
+    pub fn range(&self, i: usize) -> std::ops::Range<usize> {
+        self.offsets[i] as usize..self.offsets[i + 1] as usize
+    }
+
+    /// Brings the list up to date with `pos`: a full rebuild when needed (first call, particle
+    /// count changed, or a displacement beyond `skin / 2`), otherwise a geometry refresh.
+    /// Returns true when it rebuilt.
+    pub fn update(&mut self, pos: &[Vec2]) -> bool {
+        let need = self.build_pos.len() != pos.len() || {
+            let lim2 = (0.5 * self.skin).powi(2);
+            pos.par_iter()
+                .zip(self.build_pos.par_iter())
+                .any(|(a, b)| (a - b).norm_squared() > lim2)
+        };
+        if need {
+            self.rebuild(pos);
+        } else {
+            self.refresh(pos);
+        }
+        need
+    }
+
+    /// Full rebuild from the cell list.
+    pub fn rebuild(&mut self, pos: &[Vec2]) {
+        let n = pos.len();
+        let cutoff = self.re_max + self.skin;
+        let cut2 = cutoff * cutoff;
+        self.rebuilds += 1;
+        self.build_pos.clear();
+        self.build_pos.extend_from_slice(pos);
+        self.offsets.clear();
+        self.offsets.resize(n + 1, 0);
+        if n == 0 {
+            self.j.clear();
+            self.r_ij.clear();
+            self.dist.clear();
+            return;
+        }
+        self.grid.build(pos, cutoff);
+        let grid = &self.grid;
+        // Pass 1: count neighbours of each particle (in parallel, order-independent).
+        self.offsets[1..].par_iter_mut().enumerate().for_each(|(i, c)| {
+            let pi = pos[i];
+            let mut k = 0u32;
+            grid.for_each_candidate(&pi, |j| {
+                if j as usize != i && (pos[j as usize] - pi).norm_squared() < cut2 {
+                    k += 1;
+                }
+            });
+            *c = k;
+        });
+        for i in 0..n {
+            self.offsets[i + 1] += self.offsets[i];
+        }
+        let total = self.offsets[n] as usize;
+        self.j.resize(total, 0);
+        self.r_ij.resize(total, Vec2::zeros());
+        self.dist.resize(total, 0.0);
+        // Pass 2: each particle writes its own disjoint range [offsets[i], offsets[i+1]).
+        let jp = SharedMut(self.j.as_mut_ptr());
+        let rp = SharedMut(self.r_ij.as_mut_ptr());
+        let dp = SharedMut(self.dist.as_mut_ptr());
+        let offsets = &self.offsets;
+        (0..n).into_par_iter().for_each(|i| {
+            let (jp, rp, dp) = (jp, rp, dp);
+            let pi = pos[i];
+            let mut k = offsets[i] as usize;
+            grid.for_each_candidate(&pi, |j| {
+                let r = pos[j as usize] - pi;
+                let d2 = r.norm_squared();
+                if j as usize != i && d2 < cut2 {
+                    // SAFETY: k stays inside this particle's own range, which no other
+                    // thread touches; the buffers were resized to `total` above.
+                    unsafe {
+                        *jp.0.add(k) = j;
+                        *rp.0.add(k) = r;
+                        *dp.0.add(k) = d2.sqrt();
+                    }
+                    k += 1;
+                }
+            });
+            debug_assert_eq!(k, offsets[i + 1] as usize);
+        });
+    }
+
+    /// Recomputes `r_ij` and `|r_ij|` from `pos` for the existing pairs.
+    pub fn refresh(&mut self, pos: &[Vec2]) {
+        let n = self.len();
+        let jv = &self.j;
+        let offsets = &self.offsets;
+        let rp = SharedMut(self.r_ij.as_mut_ptr());
+        let dp = SharedMut(self.dist.as_mut_ptr());
+        (0..n).into_par_iter().for_each(|i| {
+            let (rp, dp) = (rp, dp);
+            let pi = pos[i];
+            for k in offsets[i] as usize..offsets[i + 1] as usize {
+                let r = pos[jv[k] as usize] - pi;
+                // SAFETY: disjoint per-particle ranges, as in `rebuild`.
+                unsafe {
+                    *rp.0.add(k) = r;
+                    *dp.0.add(k) = r.norm();
+                }
+            }
+        });
+    }
+}
+
+/// Brute-force neighbour lists (all `j != i` with `|r_ij| < radius`), sorted by index.
+/// The naive twin of [`Neighbours`], used in tests.
+pub fn naive_neighbours(pos: &[Vec2], radius: Real) -> Vec<Vec<u32>> {
+    (0..pos.len())
+        .map(|i| {
+            (0..pos.len())
+                .filter(|&j| j != i && (pos[j] - pos[i]).norm() < radius)
+                .map(|j| j as u32)
+                .collect()
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn lcg(state: &mut u64) -> Real {
+        *state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((*state >> 11) as Real) / ((1u64 << 53) as Real)
+    }
+
+    fn jittered(nx: usize, ny: usize, amp: Real, seed: u64) -> Vec<Vec2> {
+        let mut s = seed;
+        let mut v = Vec::new();
+        for iy in 0..ny {
+            for ix in 0..nx {
+                v.push(Vec2::new(
+                    ix as Real + amp * (lcg(&mut s) - 0.5),
+                    iy as Real + amp * (lcg(&mut s) - 0.5),
+                ));
+            }
+        }
+        v
+    }
+
+    fn within(nb: &Neighbours, i: usize, radius: Real) -> Vec<u32> {
+        let mut v: Vec<u32> =
+            nb.range(i).filter(|&k| nb.dist[k] < radius).map(|k| nb.j[k]).collect();
+        v.sort_unstable();
+        v
+    }
+
+    #[test]
+    fn grid_equals_brute_force_on_jittered_particles() {
+        let pos = jittered(23, 17, 0.6, 7);
+        let mut nb = Neighbours::new(3.1, 0.3);
+        nb.update(&pos);
+        let naive = naive_neighbours(&pos, 3.4);
+        for i in 0..pos.len() {
+            assert_eq!(within(&nb, i, 3.4), naive[i], "particle {i}");
+        }
+    }
+
+    #[test]
+    fn verlet_refresh_keeps_every_pair_within_re() {
+        let mut pos = jittered(15, 15, 0.3, 3);
+        let mut nb = Neighbours::new(2.1, 0.4);
+        nb.update(&pos);
+        let mut s = 11u64;
+        let mut rebuilt = 0;
+        for _ in 0..20 {
+            for p in pos.iter_mut() {
+                p.x += 0.06 * (lcg(&mut s) - 0.5);
+                p.y += 0.06 * (lcg(&mut s) - 0.5);
+            }
+            if nb.update(&pos) {
+                rebuilt += 1;
+            }
+            let naive = naive_neighbours(&pos, 2.1);
+            for i in 0..pos.len() {
+                assert_eq!(within(&nb, i, 2.1), naive[i]);
+                for k in nb.range(i) {
+                    let r = pos[nb.j[k] as usize] - pos[i];
+                    assert_eq!(nb.r_ij[k], r);
+                }
+            }
+        }
+        assert!(rebuilt >= 1, "moves of up to 0.6 must trigger a rebuild");
+    }
+
+    #[test]
+    fn boundary_distances_exactly_at_radius_are_excluded() {
+        // Pairs at 0.9999 r, r and 1.0001 r (splashsurf-style hand-built case).
+        let pos = vec![
+            Vec2::new(0.0, 0.0),
+            Vec2::new(0.9999, 0.0),
+            Vec2::new(0.0, 1.0),
+            Vec2::new(-1.0001, 0.0),
+        ];
+        let mut nb = Neighbours::new(1.0, 0.0);
+        nb.rebuild(&pos);
+        assert_eq!(within(&nb, 0, 1.0), vec![1]);
+    }
+
+    #[test]
+    fn neighbour_counts_on_the_lattice() {
+        let pos = jittered(15, 15, 0.0, 1);
+        let mut nb = Neighbours::new(4.0, 0.0);
+        nb.rebuild(&pos);
+        let centre = 7 * 15 + 7;
+        for (re, count) in [(2.1, 12), (3.1, 28), (4.0, 44)] {
+            assert_eq!(within(&nb, centre, re).len(), count, "re={re}");
+        }
+    }
+}

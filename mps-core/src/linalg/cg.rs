@@ -1,0 +1,495 @@
+//! Preconditioned conjugate gradient with IC(0) or Jacobi preconditioning.
+//!
+//! Everything here is sequential with a fixed summation order, so a given
+//! input produces bit-identical output on every run.
+
+use super::{CsrMatrix, LinearSolveError, Real};
+
+/// Diagonal shifts tried, in order, when IC(0) meets a non-positive pivot:
+/// the factorisation is redone on `A + alpha * diag(A)`. If all fail, Jacobi is used.
+const IC0_SHIFTS: [Real; 5] = [0.0, 1e-3, 1e-2, 1e-1, 1.0];
+
+/// Which preconditioner the CG actually ran with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Precond {
+    /// Incomplete Cholesky with zero fill.
+    Ic0,
+    /// Diagonal scaling.
+    Jacobi,
+}
+
+/// Outcome of a CG run (converged or not).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct CgOutcome {
+    pub(crate) precond: Precond,
+    pub(crate) iterations: usize,
+    pub(crate) rel_residual: Real,
+    pub(crate) converged: bool,
+}
+
+/// Incomplete Cholesky factor `L` (zero fill on the lower pattern of `A`):
+/// strict lower part in CSR plus the reciprocal of its diagonal.
+#[derive(Default)]
+pub(crate) struct Ic0 {
+    ptr: Vec<usize>,
+    col: Vec<u32>,
+    val: Vec<Real>,
+    /// `L_ii`.
+    diag: Vec<Real>,
+    /// `1 / L_ii`.
+    inv_diag: Vec<Real>,
+    /// Dense scatter row (all zeros between rows).
+    work: Vec<Real>,
+}
+
+impl Ic0 {
+    /// Copies the strict lower pattern and values of `a` (diagonal into `diag`).
+    /// Requires sorted columns and a present diagonal (checked by the caller).
+    fn load_pattern(&mut self, a: &CsrMatrix) {
+        let n = a.n;
+        self.ptr.clear();
+        self.col.clear();
+        self.val.clear();
+        self.diag.clear();
+        self.diag.resize(n, 0.0);
+        self.inv_diag.clear();
+        self.inv_diag.resize(n, 0.0);
+        self.work.clear();
+        self.work.resize(n, 0.0);
+        self.ptr.push(0);
+        for i in 0..n {
+            for k in a.row_ptr[i]..a.row_ptr[i + 1] {
+                let j = a.col[k] as usize;
+                if j < i {
+                    self.col.push(j as u32);
+                    self.val.push(a.val[k]);
+                } else if j == i {
+                    self.diag[i] = a.val[k];
+                } else {
+                    break; // sorted: the rest is upper triangle
+                }
+            }
+            self.ptr.push(self.col.len());
+        }
+    }
+
+    /// Factorises `a` in place of the loaded pattern; tries the shifts in
+    /// [`IC0_SHIFTS`] and returns false if all of them break down.
+    fn factor(&mut self, a: &CsrMatrix) -> bool {
+        for &alpha in &IC0_SHIFTS {
+            self.load_pattern(a);
+            if self.try_factor(alpha) {
+                return true;
+            }
+        }
+        false
+    }
+
+    /// Row-oriented IC(0) of `A + alpha diag(A)`:
+    /// `L_ik = (a_ik - sum_{m<k} L_im L_km) / L_kk` over the pattern of row i,
+    /// `L_ii = sqrt(a_ii (1+alpha) - sum_k L_ik^2)`.
+    /// Row i of L is scattered into `work` so the inner sum runs over row k's
+    /// pattern only; entries outside row i's pattern read 0 (the zero-fill drop).
+    fn try_factor(&mut self, alpha: Real) -> bool {
+        let n = self.diag.len();
+        for i in 0..n {
+            let (s, e) = (self.ptr[i], self.ptr[i + 1]);
+            for idx in s..e {
+                let k = self.col[idx] as usize;
+                let mut acc = self.val[idx];
+                for m_idx in self.ptr[k]..self.ptr[k + 1] {
+                    acc -= self.work[self.col[m_idx] as usize] * self.val[m_idx];
+                }
+                let lik = acc * self.inv_diag[k];
+                self.val[idx] = lik;
+                self.work[k] = lik;
+            }
+            let a_ii = self.diag[i] * (1.0 + alpha);
+            let mut d = a_ii;
+            for idx in s..e {
+                d -= self.val[idx] * self.val[idx];
+                self.work[self.col[idx] as usize] = 0.0;
+            }
+            // A tiny pivot relative to a_ii would make the preconditioner
+            // explode; treat it as a breakdown too. NaN fails this test as well.
+            if !d.is_finite() || d <= 1e-12 * a_ii {
+                // Leave `work` zeroed (done above) for the next attempt.
+                return false;
+            }
+            let l = d.sqrt();
+            self.diag[i] = l;
+            self.inv_diag[i] = 1.0 / l;
+        }
+        true
+    }
+
+    /// `z = (L Lᵀ)⁻¹ r`: forward substitution by rows of L, then backward
+    /// substitution by columns of Lᵀ (i.e. rows of L, scattering).
+    fn apply(&self, r: &[Real], z: &mut [Real]) {
+        let n = self.diag.len();
+        for i in 0..n {
+            let mut acc = r[i];
+            for idx in self.ptr[i]..self.ptr[i + 1] {
+                acc -= self.val[idx] * z[self.col[idx] as usize];
+            }
+            z[i] = acc * self.inv_diag[i];
+        }
+        for i in (0..n).rev() {
+            let zi = z[i] * self.inv_diag[i];
+            z[i] = zi;
+            for idx in self.ptr[i]..self.ptr[i + 1] {
+                z[self.col[idx] as usize] -= self.val[idx] * zi;
+            }
+        }
+    }
+}
+
+/// Scratch and preconditioner storage for PCG, reused across solves.
+#[derive(Default)]
+pub(crate) struct Pcg {
+    ic0: Ic0,
+    inv_diag: Vec<Real>,
+    r: Vec<Real>,
+    z: Vec<Real>,
+    p: Vec<Real>,
+    q: Vec<Real>,
+}
+
+/// Dot product with a fixed summation order (4 interleaved partial sums,
+/// combined in a fixed tree) — deterministic and reasonably fast.
+#[inline]
+pub(crate) fn dot(a: &[Real], b: &[Real]) -> Real {
+    debug_assert_eq!(a.len(), b.len());
+    let mut s = [0.0; 4];
+    let ca = a.chunks_exact(4);
+    let cb = b.chunks_exact(4);
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        s[0] += x[0] * y[0];
+        s[1] += x[1] * y[1];
+        s[2] += x[2] * y[2];
+        s[3] += x[3] * y[3];
+    }
+    for (x, y) in ra.iter().zip(rb) {
+        s[0] += x * y;
+    }
+    (s[0] + s[1]) + (s[2] + s[3])
+}
+
+/// Euclidean norm via [`dot`].
+#[inline]
+pub(crate) fn norm(a: &[Real]) -> Real {
+    dot(a, a).sqrt()
+}
+
+impl Pcg {
+    /// Runs PCG on `A x = b` from the initial guess in `x`. `want_ic0` selects
+    /// IC(0) (falling back to Jacobi if it cannot be built) or plain Jacobi.
+    /// The caller has checked sizes, finiteness, a positive diagonal and `|b| > 0`.
+    pub(crate) fn solve(
+        &mut self,
+        a: &CsrMatrix,
+        b: &[Real],
+        x: &mut [Real],
+        want_ic0: bool,
+        rel_tol: Real,
+        max_iters: usize,
+    ) -> Result<CgOutcome, LinearSolveError> {
+        let n = a.n;
+        let precond = if want_ic0 && self.ic0.factor(a) {
+            Precond::Ic0
+        } else {
+            self.inv_diag.clear();
+            self.inv_diag.resize(n, 0.0);
+            a.diagonal_into(&mut self.inv_diag);
+            for d in &mut self.inv_diag {
+                *d = 1.0 / *d;
+            }
+            Precond::Jacobi
+        };
+        for v in [&mut self.r, &mut self.z, &mut self.p, &mut self.q] {
+            v.clear();
+            v.resize(n, 0.0);
+        }
+        let b_norm = norm(b);
+
+        // r = b - A x
+        self.true_residual(a, b, x);
+        let mut rel = norm(&self.r) / b_norm;
+        let mut iterations = 0;
+        let mut converged = rel <= rel_tol;
+
+        // Outer loop restarts CG from the true residual if the recursively
+        // updated one claims convergence but the true one disagrees (drift).
+        while !converged && iterations < max_iters {
+            self.precondition(precond);
+            self.p.copy_from_slice(&self.z);
+            let mut rz = dot(&self.r, &self.z);
+            while iterations < max_iters {
+                a.mul_vec_into(&self.p, &mut self.q);
+                let pq = dot(&self.p, &self.q);
+                if !pq.is_finite() || !rz.is_finite() {
+                    return Err(LinearSolveError::NonFinite);
+                }
+                if pq <= 0.0 {
+                    // pᵀAp <= 0 for p != 0: A is not positive definite.
+                    return Err(LinearSolveError::NotPositiveDefinite);
+                }
+                let alpha = rz / pq;
+                for (((xi, ri), &pi), &qi) in
+                    x.iter_mut().zip(&mut self.r).zip(&self.p).zip(&self.q)
+                {
+                    *xi += alpha * pi;
+                    *ri -= alpha * qi;
+                }
+                iterations += 1;
+                rel = norm(&self.r) / b_norm;
+                if rel <= rel_tol {
+                    break;
+                }
+                self.precondition(precond);
+                let rz_new = dot(&self.r, &self.z);
+                let beta = rz_new / rz;
+                rz = rz_new;
+                for i in 0..n {
+                    self.p[i] = self.z[i] + beta * self.p[i];
+                }
+            }
+            self.true_residual(a, b, x);
+            rel = norm(&self.r) / b_norm;
+            if !rel.is_finite() {
+                return Err(LinearSolveError::NonFinite);
+            }
+            converged = rel <= rel_tol;
+        }
+        Ok(CgOutcome {
+            precond,
+            iterations,
+            rel_residual: rel,
+            converged,
+        })
+    }
+
+    /// `r = b - A x` (uses `q` as scratch for `A x`).
+    fn true_residual(&mut self, a: &CsrMatrix, b: &[Real], x: &[Real]) {
+        a.mul_vec_into(x, &mut self.q);
+        for ((ri, &bi), &qi) in self.r.iter_mut().zip(b).zip(&self.q) {
+            *ri = bi - qi;
+        }
+    }
+
+    /// `z = M⁻¹ r`.
+    fn precondition(&mut self, precond: Precond) {
+        match precond {
+            Precond::Ic0 => self.ic0.apply(&self.r, &mut self.z),
+            Precond::Jacobi => {
+                for i in 0..self.r.len() {
+                    self.z[i] = self.r[i] * self.inv_diag[i];
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::testing::*;
+    use super::super::*;
+    use super::*;
+
+    fn params(kind: LinearSolverKind) -> LinearSolverParams {
+        LinearSolverParams {
+            kind,
+            // Tight tolerance so the *solution* (not just the residual) matches
+            // the dense reference to 1e-8 despite cond(A) ~ 1e2..1e3.
+            rel_tol: 1e-13,
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn linalg_cg_ic0_and_jacobi_match_dense() {
+        let mut solver = LinearSolver::new();
+        for (name, a) in test_matrices() {
+            let b = rhs(a.n, 5);
+            let xd = solve_dense(&a, &b).unwrap();
+            for kind in [LinearSolverKind::Ic0Cg, LinearSolverKind::JacobiCg] {
+                let mut x = vec![0.0; a.n];
+                let info = solver.solve(&a, &b, &mut x, &params(kind)).unwrap();
+                assert_eq!(info.kind, kind, "{name}");
+                assert!(info.iterations > 0);
+                assert!(info.rel_residual <= 1e-13);
+                let e = rel_diff(&x, &xd);
+                assert!(e < 1e-8, "{name} {kind:?}: rel diff {e:e}");
+            }
+        }
+    }
+
+    #[test]
+    fn linalg_cg_agrees_with_cholesky() {
+        let mut solver = LinearSolver::new();
+        for (name, a) in test_matrices() {
+            let b = rhs(a.n, 8);
+            let mut xc = vec![0.0; a.n];
+            let mut xi = vec![0.0; a.n];
+            solver
+                .solve(&a, &b, &mut xc, &params(LinearSolverKind::Cholesky))
+                .unwrap();
+            solver
+                .solve(&a, &b, &mut xi, &params(LinearSolverKind::Ic0Cg))
+                .unwrap();
+            let e = rel_diff(&xi, &xc);
+            assert!(e < 1e-8, "{name}: IC0-CG vs Cholesky {e:e}");
+        }
+    }
+
+    #[test]
+    fn linalg_cg_ic0_beats_jacobi() {
+        let a = five_point(40, 40);
+        let b = rhs(a.n, 2);
+        let mut s = LinearSolver::new();
+        let mut x = vec![0.0; a.n];
+        let ic = s
+            .solve(&a, &b, &mut x, &params(LinearSolverKind::Ic0Cg))
+            .unwrap();
+        x.fill(0.0);
+        let ja = s
+            .solve(&a, &b, &mut x, &params(LinearSolverKind::JacobiCg))
+            .unwrap();
+        assert!(ic.iterations * 3 / 2 < ja.iterations, "{ic:?} vs {ja:?}");
+    }
+
+    #[test]
+    fn linalg_cg_warm_start_from_exact_solution() {
+        let mut solver = LinearSolver::new();
+        for (name, a) in test_matrices() {
+            let b = rhs(a.n, 6);
+            let xd = solve_dense(&a, &b).unwrap();
+            for kind in [LinearSolverKind::Ic0Cg, LinearSolverKind::JacobiCg] {
+                let mut x = xd.clone();
+                let p = LinearSolverParams {
+                    kind,
+                    ..Default::default()
+                };
+                let info = solver.solve(&a, &b, &mut x, &p).unwrap();
+                assert!(info.iterations <= 1, "{name} {kind:?}: {info:?}");
+                assert!(rel_diff(&x, &xd) < 1e-10);
+            }
+        }
+    }
+
+    #[test]
+    fn linalg_cg_no_convergence() {
+        let a = five_point(50, 50);
+        let b = rhs(a.n, 1);
+        for kind in [LinearSolverKind::Ic0Cg, LinearSolverKind::JacobiCg] {
+            let mut x = vec![0.0; a.n];
+            let p = LinearSolverParams {
+                kind,
+                max_iters: 2,
+                ..Default::default()
+            };
+            match LinearSolver::new().solve(&a, &b, &mut x, &p) {
+                Err(LinearSolveError::NoConvergence {
+                    iterations,
+                    rel_residual,
+                }) => {
+                    assert_eq!(iterations, 2);
+                    assert!(rel_residual > 1e-8 && rel_residual.is_finite());
+                }
+                other => panic!("{kind:?}: expected NoConvergence, got {other:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn linalg_cg_zero_rhs() {
+        let a = five_point(10, 10);
+        let b = vec![0.0; a.n];
+        let mut x = vec![3.0; a.n];
+        let info = LinearSolver::new()
+            .solve(&a, &b, &mut x, &params(LinearSolverKind::Ic0Cg))
+            .unwrap();
+        assert_eq!(info.iterations, 0);
+        assert_eq!(info.rel_residual, 0.0);
+        assert!(x.iter().all(|&v| v == 0.0));
+    }
+
+    #[test]
+    fn linalg_cg_deterministic() {
+        let a = jittered(30, 30, 4);
+        let b = rhs(a.n, 9);
+        let run = |s: &mut LinearSolver| {
+            let mut x = vec![0.0; a.n];
+            s.solve(&a, &b, &mut x, &params(LinearSolverKind::Ic0Cg))
+                .unwrap();
+            x
+        };
+        let x1 = run(&mut LinearSolver::new());
+        let mut s = LinearSolver::new();
+        let _ = run(&mut s);
+        let x2 = run(&mut s);
+        assert!(x1.iter().zip(&x2).all(|(p, q)| p.to_bits() == q.to_bits()));
+    }
+
+    #[test]
+    fn linalg_cg_not_positive_definite() {
+        let mut a = five_point(6, 6);
+        let k = a.row_ptr[5] + a.col[a.row_ptr[5]..a.row_ptr[6]].binary_search(&5).unwrap();
+        a.val[k] = -1.0;
+        let b = rhs(a.n, 1);
+        for kind in [LinearSolverKind::Ic0Cg, LinearSolverKind::JacobiCg] {
+            let err = LinearSolver::new()
+                .solve(&a, &b, &mut vec![0.0; a.n], &params(kind))
+                .unwrap_err();
+            assert!(matches!(err, LinearSolveError::NotPositiveDefinite));
+        }
+    }
+
+    /// SPD but not an M-matrix: plain IC(0) breaks down (negative pivot), so
+    /// the shifted retry must kick in and CG must still converge.
+    #[test]
+    fn linalg_cg_ic0_breakdown_uses_shift() {
+        let a = ic0_breakdown_matrix();
+        // Sanity: SPD (dense Cholesky works) but IC(0) without shift fails.
+        assert!(nalgebra::Cholesky::new(a.to_dense()).is_some());
+        let mut ic = Ic0::default();
+        ic.load_pattern(&a);
+        assert!(!ic.try_factor(0.0), "matrix should break unshifted IC(0)");
+        assert!(ic.factor(&a));
+
+        let b = rhs(a.n, 3);
+        let mut x = vec![0.0; a.n];
+        let info = LinearSolver::new()
+            .solve(&a, &b, &mut x, &params(LinearSolverKind::Ic0Cg))
+            .unwrap();
+        assert_eq!(info.kind, LinearSolverKind::Ic0Cg);
+        assert!(rel_diff(&x, &solve_dense(&a, &b).unwrap()) < 1e-8);
+    }
+
+    #[test]
+    fn linalg_cg_ic0_exact_on_tridiagonal() {
+        // No fill for a tridiagonal matrix: IC(0) is the exact Cholesky, so
+        // PCG converges in one iteration.
+        let mut a = CsrMatrix::default();
+        let n = 50;
+        a.clear(n);
+        for i in 0..n {
+            let mut row = Vec::new();
+            if i > 0 {
+                row.push(((i - 1) as u32, -1.0));
+            }
+            row.push((i as u32, 2.5));
+            if i + 1 < n {
+                row.push(((i + 1) as u32, -1.0));
+            }
+            a.push_row(&row);
+        }
+        let b = rhs(n, 2);
+        let mut x = vec![0.0; n];
+        let info = LinearSolver::new()
+            .solve(&a, &b, &mut x, &params(LinearSolverKind::Ic0Cg))
+            .unwrap();
+        assert_eq!(info.iterations, 1, "{info:?}");
+    }
+}

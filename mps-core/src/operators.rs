@@ -1,0 +1,413 @@
+//! MPS differential operators (paper section 2.1; numerics guide 1.2-1.4).
+//!
+//! Every operator writes into a caller-provided slice (`*_into`) so the time step allocates
+//! nothing. Pair loops run over the CSR [`Neighbours`] list and skip pairs beyond the
+//! operator's own radius `re`. Each particle `i` is computed independently (rayon), with a
+//! fixed summation order, so results do not depend on the thread count.
+//!
+//! * Number density, Eq. 5: `n_i = sum_j w(|r_ij|)`.
+//! * Gradient, Eq. 6 and its corrections: `<grad P>_i = d/n0 sum_j B_ij r_ij w_ij / |r_ij|^2`
+//!   with `B_ij = P_j - P^_i` (standard, Koshizuka et al. 1998), `(P_i + P_j) - (P^_i + P^_j)`
+//!   (CMPS, Khayyer & Gotoh 2008, momentum-conserving) or `(P_i + P_j) - 2 P^_i` (the paper's
+//!   printed Eq. 6; numerics guide flag F2). `P^_i` is Eq. 7's local minimum.
+//! * Laplacian, Eq. 8: `<lap phi>_i = 2d/(n0 lambda) sum_j (phi_j - phi_i) w_ij`, and its
+//!   variable-diffusivity form with harmonic-mean `D_ij` (numerics guide 1.3).
+//! * Divergence (guide 1.4): `<div u>_i = d/n0 sum_j (u_j - u_i) . r_ij w_ij / |r_ij|^2`.
+//! * Higher-order pair (guide 1.3): HL Laplacian `(2d/s_f) sum (re/r^3) phi_ij` (Khayyer &
+//!   Gotoh 2010) and HS divergence `(d/s_f) sum (re/r^3) r_ij . u_ij` (Khayyer & Gotoh 2009),
+//!   normalised by `s_f = sum re/|r_j|` so that both are exact on the lattice.
+
+use crate::grid::Neighbours;
+use crate::math::{Real, Vec2, D};
+use crate::particles::ParticleKind;
+use crate::weight::{Standard, WeightFn};
+use nalgebra::Matrix2;
+use rayon::prelude::*;
+
+/// Which pressure-gradient model to use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Hash)]
+pub enum GradientForm {
+    /// Koshizuka et al. (1998): `P_j - P^_i`.
+    Standard,
+    /// Khayyer & Gotoh (2008) CMPS: `(P_i + P_j) - (P^_i + P^_j)`; conserves momentum.
+    #[default]
+    Cmps,
+    /// The paper's Eq. 6 as printed: `(P_i + P_j) - 2 P^_i` (numerics guide flag F2).
+    PaperEq6,
+}
+
+/// Number density `n_i` (Eq. 5) of every particle over every neighbour kind, radius `re`.
+pub fn number_density_into(nb: &Neighbours, re: Real, out: &mut [Real]) {
+    out.par_iter_mut().enumerate().for_each(|(i, n)| {
+        let mut s = 0.0;
+        for k in nb.range(i) {
+            s += Standard::w(nb.dist[k], re);
+        }
+        *n = s;
+    });
+}
+
+/// Number of neighbours of every particle within `re`.
+pub fn neighbour_count_into(nb: &Neighbours, re: Real, out: &mut [u32]) {
+    out.par_iter_mut().enumerate().for_each(|(i, c)| {
+        *c = nb.range(i).filter(|&k| nb.dist[k] < re).count() as u32;
+    });
+}
+
+/// Eq. 7: `P^_i = min(P_i, min_j P_j)` over fluid and wall neighbours within `re` (dummy
+/// particles excluded, as in the textbook code's `setMinimumPressure`).
+pub fn min_pressure_into(
+    nb: &Neighbours,
+    kind: &[ParticleKind],
+    pressure: &[Real],
+    re: Real,
+    out: &mut [Real],
+) {
+    out.par_iter_mut().enumerate().for_each(|(i, m)| {
+        let mut v = pressure[i];
+        for k in nb.range(i) {
+            let j = nb.j[k] as usize;
+            if nb.dist[k] < re && kind[j] != ParticleKind::Dummy {
+                v = v.min(pressure[j]);
+            }
+        }
+        *m = v;
+    });
+}
+
+/// Pressure gradient of every fluid particle (zero for solids), radius `re`, lattice `n0`.
+/// Dummy particles are excluded from the sum (textbook `calculatePressureGradient`).
+#[allow(clippy::too_many_arguments)]
+pub fn pressure_gradient_into(
+    nb: &Neighbours,
+    kind: &[ParticleKind],
+    pressure: &[Real],
+    p_hat: &[Real],
+    re: Real,
+    n0: Real,
+    form: GradientForm,
+    out: &mut [Vec2],
+) {
+    let c = D / n0;
+    out.par_iter_mut().enumerate().for_each(|(i, g)| {
+        let mut s = Vec2::zeros();
+        if kind[i] == ParticleKind::Fluid {
+            for k in nb.range(i) {
+                let j = nb.j[k] as usize;
+                let r = nb.dist[k];
+                if r < re && kind[j] != ParticleKind::Dummy {
+                    let b = match form {
+                        GradientForm::Standard => pressure[j] - p_hat[i],
+                        GradientForm::Cmps => (pressure[i] + pressure[j]) - (p_hat[i] + p_hat[j]),
+                        GradientForm::PaperEq6 => (pressure[i] + pressure[j]) - 2.0 * p_hat[i],
+                    };
+                    s += nb.r_ij[k] * (b * Standard::w(r, re) / (r * r));
+                }
+            }
+        }
+        *g = s * c;
+    });
+}
+
+/// Standard gradient of a scalar field at every particle over all neighbours (no minimum
+/// subtraction): `d/n0 sum (phi_j - phi_i) r_ij w / r^2`. Exact for linear fields on the lattice.
+pub fn scalar_gradient_into(nb: &Neighbours, phi: &[Real], re: Real, n0: Real, out: &mut [Vec2]) {
+    let c = D / n0;
+    out.par_iter_mut().enumerate().for_each(|(i, g)| {
+        let mut s = Vec2::zeros();
+        for k in nb.range(i) {
+            let r = nb.dist[k];
+            if r < re {
+                let j = nb.j[k] as usize;
+                s += nb.r_ij[k] * ((phi[j] - phi[i]) * Standard::w(r, re) / (r * r));
+            }
+        }
+        *g = s * c;
+    });
+}
+
+/// Velocity gradient tensor `G_i[(a, b)] = d u_a / d x_b` of every particle over all
+/// neighbours (solids carry the wall velocity), standard MPS gradient form.
+pub fn velocity_gradient_into(
+    nb: &Neighbours,
+    vel: &[Vec2],
+    re: Real,
+    n0: Real,
+    out: &mut [Matrix2<Real>],
+) {
+    let c = D / n0;
+    out.par_iter_mut().enumerate().for_each(|(i, g)| {
+        let mut s = Matrix2::zeros();
+        for k in nb.range(i) {
+            let r = nb.dist[k];
+            if r < re {
+                let j = nb.j[k] as usize;
+                let du = vel[j] - vel[i];
+                s += du * nb.r_ij[k].transpose() * (Standard::w(r, re) / (r * r));
+            }
+        }
+        *g = s * c;
+    });
+}
+
+/// Scalar mean strain rate of Eq. 17, `S = sqrt(2 u_x^2 + 2 v_y^2 + (u_y + v_x)^2)`.
+#[inline]
+pub fn strain_rate(g: &Matrix2<Real>) -> Real {
+    let (ux, uy, vx, vy) = (g[(0, 0)], g[(0, 1)], g[(1, 0)], g[(1, 1)]);
+    (2.0 * ux * ux + 2.0 * vy * vy + (uy + vx) * (uy + vx)).sqrt()
+}
+
+/// Standard Laplacian (Eq. 8) of a scalar at every particle over all neighbours.
+pub fn laplacian_into(
+    nb: &Neighbours,
+    phi: &[Real],
+    re: Real,
+    n0: Real,
+    lambda: Real,
+    out: &mut [Real],
+) {
+    let c = 2.0 * D / (n0 * lambda);
+    out.par_iter_mut().enumerate().for_each(|(i, l)| {
+        let mut s = 0.0;
+        for k in nb.range(i) {
+            let r = nb.dist[k];
+            if r < re {
+                s += (phi[nb.j[k] as usize] - phi[i]) * Standard::w(r, re);
+            }
+        }
+        *l = s * c;
+    });
+}
+
+/// Harmonic mean `2 a b / (a + b)` (0 when both vanish).
+#[inline]
+pub fn harmonic_mean(a: Real, b: Real) -> Real {
+    if a + b > 0.0 {
+        2.0 * a * b / (a + b)
+    } else {
+        0.0
+    }
+}
+
+/// Viscous term `<div((nu + nu_t) grad u)>_i` (numerics guide 1.3) for every fluid particle
+/// (zero for solids): `2d/(n0 lambda) sum_j D_ij (u_j - u_i) w_ij` with `D_i = nu + nu_t,i`.
+/// Fluid-fluid pairs use the harmonic mean of `D_i` and `D_j`; fluid-solid pairs use `D_i`
+/// (the solid has no eddy viscosity of its own, and a harmonic mean with the molecular value
+/// would switch the turbulent wall stress off). Solid neighbours carry the wall velocity,
+/// which gives the no-slip condition.
+#[allow(clippy::too_many_arguments)]
+pub fn viscous_term_into(
+    nb: &Neighbours,
+    kind: &[ParticleKind],
+    vel: &[Vec2],
+    nu: Real,
+    nu_t: &[Real],
+    re: Real,
+    n0: Real,
+    lambda: Real,
+    out: &mut [Vec2],
+) {
+    let c = 2.0 * D / (n0 * lambda);
+    out.par_iter_mut().enumerate().for_each(|(i, a)| {
+        let mut s = Vec2::zeros();
+        if kind[i] == ParticleKind::Fluid {
+            let di = nu + nu_t[i];
+            for k in nb.range(i) {
+                let r = nb.dist[k];
+                if r < re {
+                    let j = nb.j[k] as usize;
+                    let dij = if kind[j] == ParticleKind::Fluid {
+                        harmonic_mean(di, nu + nu_t[j])
+                    } else {
+                        di
+                    };
+                    s += (vel[j] - vel[i]) * (dij * Standard::w(r, re));
+                }
+            }
+        }
+        *a = s * c;
+    });
+}
+
+/// Standard divergence (guide 1.4) at every particle over all neighbours.
+pub fn divergence_into(nb: &Neighbours, vel: &[Vec2], re: Real, n0: Real, out: &mut [Real]) {
+    let c = D / n0;
+    out.par_iter_mut().enumerate().for_each(|(i, dv)| {
+        let mut s = 0.0;
+        for k in nb.range(i) {
+            let r = nb.dist[k];
+            if r < re {
+                let j = nb.j[k] as usize;
+                s += (vel[j] - vel[i]).dot(&nb.r_ij[k]) * Standard::w(r, re) / (r * r);
+            }
+        }
+        *dv = s * c;
+    });
+}
+
+/// Higher-order (HS) divergence, normalised: `(d/s_f) sum (re/r^3) r_ij . u_ij`.
+pub fn hs_divergence_into(nb: &Neighbours, vel: &[Vec2], re: Real, s_f: Real, out: &mut [Real]) {
+    let c = D / s_f;
+    out.par_iter_mut().enumerate().for_each(|(i, dv)| {
+        let mut s = 0.0;
+        for k in nb.range(i) {
+            let r = nb.dist[k];
+            if r < re && r > 0.0 {
+                let j = nb.j[k] as usize;
+                s += (vel[j] - vel[i]).dot(&nb.r_ij[k]) * re / (r * r * r);
+            }
+        }
+        *dv = s * c;
+    });
+}
+
+/// Higher-order (HL) Laplacian, normalised: `(2d/s_f) sum (re/r^3) (phi_j - phi_i)`.
+pub fn hl_laplacian_into(nb: &Neighbours, phi: &[Real], re: Real, s_f: Real, out: &mut [Real]) {
+    let c = 2.0 * D / s_f;
+    out.par_iter_mut().enumerate().for_each(|(i, l)| {
+        let mut s = 0.0;
+        for k in nb.range(i) {
+            let r = nb.dist[k];
+            if r < re && r > 0.0 {
+                s += (phi[nb.j[k] as usize] - phi[i]) * re / (r * r * r);
+            }
+        }
+        *l = s * c;
+    });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::weight::LatticeSums;
+
+    fn lattice(m: i32, l0: Real) -> (Vec<Vec2>, usize) {
+        let mut v = Vec::new();
+        for iy in -m..=m {
+            for ix in -m..=m {
+                v.push(Vec2::new(ix as Real * l0, iy as Real * l0));
+            }
+        }
+        let centre = v.len() / 2;
+        (v, centre)
+    }
+
+    fn setup(re_f: Real) -> (Vec<Vec2>, usize, Neighbours, LatticeSums, Real) {
+        let l0 = 0.01;
+        let (pos, c) = lattice(6, l0);
+        let mut nb = Neighbours::new(re_f * l0, 0.0);
+        nb.rebuild(&pos);
+        (pos, c, nb, LatticeSums::from_lattice::<Standard>(l0, re_f * l0), re_f * l0)
+    }
+
+    /// Exactness on the lattice holds to rounding: 1e-9 relative is far above f64 round-off
+    /// for sums of ~40 terms and far below any modelling error.
+    const EXACT: Real = 1e-9;
+
+    #[test]
+    fn number_density_on_lattice_equals_n0() {
+        for re_f in [2.1, 3.1, 4.0] {
+            let (pos, c, nb, s, re) = setup(re_f);
+            let mut n = vec![0.0; pos.len()];
+            number_density_into(&nb, re, &mut n);
+            assert!((n[c] - s.n0).abs() < EXACT * s.n0);
+        }
+    }
+
+    #[test]
+    fn gradient_of_linear_field_is_exact() {
+        for re_f in [2.1, 3.1, 4.0] {
+            let (pos, c, nb, s, re) = setup(re_f);
+            let phi: Vec<Real> = pos.iter().map(|p| 3.0 * p.x - 2.0 * p.y + 1.0).collect();
+            let mut g = vec![Vec2::zeros(); pos.len()];
+            scalar_gradient_into(&nb, &phi, re, s.n0, &mut g);
+            assert!((g[c] - Vec2::new(3.0, -2.0)).norm() < EXACT * 3.0, "re={re_f}: {:?}", g[c]);
+            // The pressure-gradient forms agree on a linear field (P^ cancels by symmetry
+            // for CMPS and the Eq. 6 form; the standard form subtracts a constant).
+            let kind = vec![ParticleKind::Fluid; pos.len()];
+            let phat = vec![0.0; pos.len()];
+            for form in [GradientForm::Standard, GradientForm::Cmps, GradientForm::PaperEq6] {
+                pressure_gradient_into(&nb, &kind, &phi, &phat, re, s.n0, form, &mut g);
+                assert!((g[c] - Vec2::new(3.0, -2.0)).norm() < 1e-8, "{form:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn laplacian_of_quadratic_is_exact() {
+        for re_f in [2.1, 3.1, 4.0] {
+            let (pos, c, nb, s, re) = setup(re_f);
+            let phi: Vec<Real> = pos.iter().map(|p| p.norm_squared()).collect();
+            let mut l = vec![0.0; pos.len()];
+            laplacian_into(&nb, &phi, re, s.n0, s.lambda, &mut l);
+            assert!((l[c] - 4.0).abs() < EXACT * 4.0, "re={re_f}: {}", l[c]);
+        }
+    }
+
+    #[test]
+    fn divergences_of_linear_field_are_exact() {
+        for re_f in [2.1, 3.1, 4.0] {
+            let (pos, c, nb, s, re) = setup(re_f);
+            let u: Vec<Vec2> = pos.iter().map(|p| Vec2::new(2.0 * p.x + p.y, 0.5 * p.y)).collect();
+            let mut d = vec![0.0; pos.len()];
+            divergence_into(&nb, &u, re, s.n0, &mut d);
+            assert!((d[c] - 2.5).abs() < EXACT * 2.5);
+            hs_divergence_into(&nb, &u, re, s.s_f, &mut d);
+            assert!((d[c] - 2.5).abs() < EXACT * 2.5, "HS re={re_f}: {}", d[c]);
+        }
+    }
+
+    #[test]
+    fn normalised_hl_laplacian_is_exact() {
+        for re_f in [2.1, 3.1, 4.0] {
+            let (pos, c, nb, s, re) = setup(re_f);
+            let phi: Vec<Real> = pos.iter().map(|p| p.norm_squared() + 3.0 * p.x).collect();
+            let mut l = vec![0.0; pos.len()];
+            hl_laplacian_into(&nb, &phi, re, s.s_f, &mut l);
+            assert!((l[c] - 4.0).abs() < EXACT * 4.0, "re={re_f}: {}", l[c]);
+        }
+    }
+
+    #[test]
+    fn velocity_gradient_and_strain_rate() {
+        let (pos, c, nb, s, re) = setup(2.1);
+        // Simple shear u = (a y, 0): S = |a|.
+        let u: Vec<Vec2> = pos.iter().map(|p| Vec2::new(0.7 * p.y, 0.0)).collect();
+        let mut g = vec![Matrix2::zeros(); pos.len()];
+        velocity_gradient_into(&nb, &u, re, s.n0, &mut g);
+        assert!((g[c][(0, 1)] - 0.7).abs() < 1e-9);
+        assert!((strain_rate(&g[c]) - 0.7).abs() < 1e-9);
+    }
+
+    #[test]
+    fn cmps_gradient_is_antisymmetric_so_momentum_is_conserved() {
+        // Jittered particles with arbitrary pressure: sum_i grad P_i (CMPS) = 0 when every
+        // particle is fluid, because each pair term is antisymmetric.
+        let l0 = 1.0;
+        let mut s = 5u64;
+        let mut rnd = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((s >> 11) as Real) / ((1u64 << 53) as Real)
+        };
+        let mut pos = Vec::new();
+        for iy in 0..12 {
+            for ix in 0..12 {
+                pos.push(Vec2::new(ix as Real + 0.3 * rnd(), iy as Real + 0.3 * rnd()));
+            }
+        }
+        let p: Vec<Real> = (0..pos.len()).map(|_| 100.0 * rnd()).collect();
+        let kind = vec![ParticleKind::Fluid; pos.len()];
+        let mut nb = Neighbours::new(2.1 * l0, 0.0);
+        nb.rebuild(&pos);
+        let mut phat = vec![0.0; pos.len()];
+        min_pressure_into(&nb, &kind, &p, 2.1, &mut phat);
+        let mut g = vec![Vec2::zeros(); pos.len()];
+        pressure_gradient_into(&nb, &kind, &p, &phat, 2.1, 6.5, GradientForm::Cmps, &mut g);
+        let total: Vec2 = g.iter().sum();
+        let scale: Real = g.iter().map(|v| v.norm()).sum();
+        assert!(total.norm() < 1e-12 * scale, "{total:?} vs {scale}");
+        pressure_gradient_into(&nb, &kind, &p, &phat, 2.1, 6.5, GradientForm::PaperEq6, &mut g);
+        let total6: Vec2 = g.iter().sum();
+        assert!(total6.norm() > 1e-6 * scale, "the Eq. 6 form does not conserve momentum");
+    }
+}

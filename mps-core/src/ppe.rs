@@ -1,0 +1,374 @@
+//! Pressure Poisson equation (paper Eqs. 3 and 24; numerics guide 1.5 and 1.6).
+//!
+//! Written as `A P = b` with `A = -<lap>/rho (+ alpha/dt^2 I)`, which is symmetric positive
+//! definite once the free-surface (Dirichlet, P = 0) particles are eliminated (guide F8):
+//! * unknowns are fluid and wall particles that are not on the free surface;
+//! * surface particles contribute to the diagonal only (their P = 0 is known);
+//! * dummy particles are not unknowns; with `dummy_hydrostatic` their pressure difference to
+//!   the row particle is taken as hydrostatic, `P_d - P_i = rho (g - a_d) . (r_d - r_i)`,
+//!   and moved to the right-hand side (PolyMPS `solvePressurePoissonPnd`), otherwise they
+//!   are left out of the sum as in the textbook code.
+//! * a cluster of unknowns with no Dirichlet neighbour gets its diagonal doubled (textbook
+//!   `increaseDiagonalTerm`), so the matrix is never singular.
+//!
+//! **Sign.** The paper's Eq. 24 is printed as `lap P = +rho/dt^2 (n* - n0)/n0`, which gives
+//! compressed regions negative pressure. We use the sign of Koshizuka & Oka (1996):
+//! `lap P = -gamma rho/dt^2 (n* - n0)/n0` (numerics guide flag F1).
+//!
+//! Source terms ([`SourceTerm`]):
+//! * `NumberDensity`: Koshizuka & Oka (1996) with relaxation gamma (textbook 0.2).
+//! * `Mixed`: divergence of the predicted velocity plus a small number-density term
+//!   (Tanaka & Masunaga 2010; Kondo & Koshizuka 2011; PolyMPS form
+//!   `lap P = (1 - gamma) rho/dt div u* - gamma rho/dt^2 (n* - n0)/n0`).
+//! * `HigherOrder`: Khayyer & Gotoh (2009) HS source with the normalised HS divergence,
+//!   optionally the error-compensating source ECS (Khayyer & Gotoh 2011) and a small
+//!   number-density restoring term.
+
+use crate::error::MpsError;
+use crate::grid::Neighbours;
+use crate::linalg::{CsrMatrix, LinearSolveError, LinearSolver, LinearSolverKind, LinearSolverParams};
+use crate::math::{Real, Vec2, D};
+use crate::operators::{divergence_into, hs_divergence_into};
+use crate::particles::ParticleKind;
+use crate::weight::{Reference, Standard, WeightFn};
+use std::time::Instant;
+
+/// Discrete Laplacian of the PPE matrix.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum LaplacianForm {
+    /// Eq. 8, `2d/(n0 lambda) sum w_ij (P_j - P_i)`.
+    Standard,
+    /// Khayyer & Gotoh (2010) HL, normalised to be exact on the lattice:
+    /// `2d/s_f sum (re/r^3)(P_j - P_i)` (numerics guide 1.3).
+    #[default]
+    HigherOrder,
+    /// HL with the literal coefficient `(1/n0) sum (3 re/r^3)(P_j - P_i)` (2.13x / 1.86x too
+    /// large on the lattice at re = 2.1 / 3.1; kept to reproduce the literature).
+    HigherOrderLiteral,
+}
+
+/// Right-hand side of the PPE.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SourceTerm {
+    /// Koshizuka & Oka (1996): `lap P = -gamma rho/dt^2 (n* - n0)/n0`.
+    NumberDensity {
+        /// Relaxation coefficient gamma of the whole source (textbook 0.2).
+        gamma: Real,
+    },
+    /// Divergence + number density (Tanaka & Masunaga 2010, PolyMPS form).
+    Mixed {
+        /// Weight gamma of the number-density term (0.01-0.02 in PolyMPS/TinyMPS).
+        gamma: Real,
+    },
+    /// Khayyer & Gotoh (2009) HS source, optional ECS (2011) and number-density term.
+    HigherOrder {
+        /// Weight of the number-density restoring term (0 = pure HS).
+        gamma: Real,
+        /// Add the error-compensating source ECS.
+        ecs: bool,
+    },
+}
+
+impl Default for SourceTerm {
+    fn default() -> Self {
+        SourceTerm::HigherOrder { gamma: 0.01, ecs: true }
+    }
+}
+
+/// Parameters of the PPE.
+#[derive(Clone, Copy, Debug)]
+pub struct PpeParams {
+    /// Discrete Laplacian of the matrix.
+    pub laplacian: LaplacianForm,
+    /// Source term.
+    pub source: SourceTerm,
+    /// Compressibility alpha (1/Pa) added as `alpha/dt^2` to the diagonal (Ikeda et al.
+    /// 2001; textbook 0.45e-9, the compressibility of water). 0 switches it off.
+    pub compressibility: Real,
+    /// Couple dummy particles hydrostatically (see the module header).
+    pub dummy_hydrostatic: bool,
+    /// Clip negative pressures to zero after the solve (textbook `removeNegativePressure`).
+    pub clip_negative: bool,
+    /// Linear solver and tolerance.
+    pub solver: LinearSolverParams,
+}
+
+impl Default for PpeParams {
+    fn default() -> Self {
+        Self {
+            laplacian: LaplacianForm::default(),
+            source: SourceTerm::default(),
+            compressibility: 0.45e-9,
+            dummy_hydrostatic: true,
+            clip_negative: true,
+            solver: LinearSolverParams::default(),
+        }
+    }
+}
+
+/// What one PPE solve did.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PpeInfo {
+    /// Number of unknowns.
+    pub unknowns: usize,
+    /// Number of Dirichlet (free-surface) particles.
+    pub dirichlet: usize,
+    /// Clusters of unknowns without a Dirichlet neighbour (diagonal doubled).
+    pub isolated_clusters: usize,
+    /// Solver actually used.
+    pub solver: LinearSolverKind,
+    /// Iterations (0 for a direct solve).
+    pub iterations: usize,
+    /// Final relative residual.
+    pub rel_residual: Real,
+    /// Matrix assembly time (s).
+    pub assembly_s: Real,
+    /// Solve time (s).
+    pub solve_s: Real,
+}
+
+/// Everything the PPE reads, at the predicted positions `r*`.
+pub struct PpeInput<'a> {
+    /// Neighbour list refreshed at `r*`.
+    pub nb: &'a Neighbours,
+    /// Particle kinds.
+    pub kind: &'a [ParticleKind],
+    /// Free-surface flags at `r*`.
+    pub surface: &'a [bool],
+    /// Predicted velocity `u*` (walls: wall velocity).
+    pub vel: &'a [Vec2],
+    /// Number density `n*` at `r*` (number-density radius).
+    pub n_star: &'a [Real],
+    /// Number density at the start of the step (for ECS).
+    pub n_start: &'a [Real],
+    /// Acceleration of each particle (non-zero for moving solids only).
+    pub accel: &'a [Vec2],
+    /// Lattice reference values.
+    pub reference: &'a Reference,
+    /// Density rho (kg/m^3).
+    pub rho: Real,
+    /// Time step (s).
+    pub dt: Real,
+    /// Gravity vector (m/s^2).
+    pub gravity: Vec2,
+    /// Step number (for error messages).
+    pub step: u64,
+}
+
+const NONE: u32 = u32::MAX;
+
+/// Assembles and solves the PPE; owns every buffer it needs (house rule 1).
+#[derive(Default)]
+pub struct PressureSolver {
+    /// The last assembled matrix (kept for inspection and tests).
+    pub matrix: CsrMatrix,
+    /// The last right-hand side.
+    pub rhs: Vec<Real>,
+    x: Vec<Real>,
+    /// Unknown index of each particle, `u32::MAX` if not an unknown.
+    pub index_of: Vec<u32>,
+    /// Particle of each unknown.
+    pub particle_of: Vec<u32>,
+    div: Vec<Real>,
+    row: Vec<(u32, Real)>,
+    has_dirichlet: Vec<bool>,
+    label: Vec<u32>,
+    stack: Vec<u32>,
+    comp: Vec<u32>,
+    linear: LinearSolver,
+}
+
+impl PressureSolver {
+    /// A solver with empty buffers.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Assembles `A P = b` from `input` (fills `matrix`, `rhs`, `index_of`, `particle_of`).
+    /// Returns the number of isolated clusters.
+    pub fn assemble(&mut self, input: &PpeInput, params: &PpeParams) -> usize {
+        let np = input.kind.len();
+        let r = input.reference;
+        let re_lap = r.laplacian.re;
+        let (rho, dt) = (input.rho, input.dt);
+
+        self.index_of.clear();
+        self.index_of.resize(np, NONE);
+        self.particle_of.clear();
+        for i in 0..np {
+            if input.kind[i] != ParticleKind::Dummy && !input.surface[i] {
+                self.index_of[i] = self.particle_of.len() as u32;
+                self.particle_of.push(i as u32);
+            }
+        }
+        let nu = self.particle_of.len();
+
+        // Divergence of u* for the source.
+        self.div.resize(np, 0.0);
+        match params.source {
+            SourceTerm::NumberDensity { .. } => {}
+            SourceTerm::Mixed { .. } => {
+                divergence_into(input.nb, input.vel, re_lap, r.laplacian.n0, &mut self.div)
+            }
+            SourceTerm::HigherOrder { .. } => {
+                hs_divergence_into(input.nb, input.vel, re_lap, r.laplacian.s_f, &mut self.div)
+            }
+        }
+
+        let (coef, radial): (Real, fn(Real, Real) -> Real) = match params.laplacian {
+            LaplacianForm::Standard => (2.0 * D / (r.laplacian.n0 * r.laplacian.lambda), Standard::w),
+            LaplacianForm::HigherOrder => (2.0 * D / r.laplacian.s_f, |d, re| re / (d * d * d)),
+            LaplacianForm::HigherOrderLiteral => (1.0 / r.laplacian.n0, |d, re| 3.0 * re / (d * d * d)),
+        };
+        let n0 = r.number_density.n0;
+        let alpha_diag = params.compressibility / (dt * dt);
+
+        self.matrix.clear(nu);
+        self.rhs.clear();
+        self.rhs.resize(nu, 0.0);
+        self.has_dirichlet.clear();
+        self.has_dirichlet.resize(nu, false);
+        for (row_k, &ip) in self.particle_of.iter().enumerate() {
+            let i = ip as usize;
+            self.row.clear();
+            let mut diag = alpha_diag;
+            let mut b = match params.source {
+                SourceTerm::NumberDensity { gamma } => gamma * (input.n_star[i] - n0) / (dt * dt * n0),
+                SourceTerm::Mixed { gamma } => {
+                    -(1.0 - gamma) * self.div[i] / dt + gamma * (input.n_star[i] - n0) / (dt * dt * n0)
+                }
+                SourceTerm::HigherOrder { gamma, ecs } => {
+                    let mut b = -self.div[i] / dt + gamma * (input.n_star[i] - n0) / (dt * dt * n0);
+                    if ecs {
+                        let a = (input.n_start[i] - n0) / n0;
+                        let be = -dt * self.div[i];
+                        b += (a.abs() * be + be.abs() * a) / (dt * dt);
+                    }
+                    b
+                }
+            };
+            for k in input.nb.range(i) {
+                let d = input.nb.dist[k];
+                if d >= re_lap || d <= 0.0 {
+                    continue;
+                }
+                let j = input.nb.j[k] as usize;
+                let a = coef * radial(d, re_lap);
+                if input.kind[j] == ParticleKind::Dummy {
+                    if params.dummy_hydrostatic {
+                        b += a * (input.gravity - input.accel[j]).dot(&input.nb.r_ij[k]);
+                    }
+                    continue;
+                }
+                diag += a / rho;
+                let jj = self.index_of[j];
+                if jj == NONE {
+                    self.has_dirichlet[row_k] = true;
+                } else {
+                    self.row.push((jj, -a / rho));
+                }
+            }
+            self.row.push((row_k as u32, diag));
+            self.row.sort_unstable_by_key(|e| e.0);
+            self.matrix.push_row(&self.row);
+            self.rhs[row_k] = b;
+        }
+        self.guard_isolated_clusters()
+    }
+
+    /// Doubles the diagonal of every cluster of unknowns that has no Dirichlet neighbour.
+    fn guard_isolated_clusters(&mut self) -> usize {
+        let n = self.matrix.n;
+        self.label.clear();
+        self.label.resize(n, NONE);
+        let mut isolated = 0;
+        for seed in 0..n {
+            if self.label[seed] != NONE {
+                continue;
+            }
+            let mut touches = false;
+            self.stack.clear();
+            self.stack.push(seed as u32);
+            self.label[seed] = seed as u32;
+            self.comp.clear();
+            while let Some(u) = self.stack.pop() {
+                self.comp.push(u);
+                let u = u as usize;
+                touches |= self.has_dirichlet[u];
+                for k in self.matrix.row_ptr[u]..self.matrix.row_ptr[u + 1] {
+                    let v = self.matrix.col[k] as usize;
+                    if self.label[v] == NONE {
+                        self.label[v] = seed as u32;
+                        self.stack.push(v as u32);
+                    }
+                }
+            }
+            if !touches {
+                isolated += 1;
+                for &u in &self.comp {
+                    let u = u as usize;
+                    for k in self.matrix.row_ptr[u]..self.matrix.row_ptr[u + 1] {
+                        if self.matrix.col[k] as usize == u {
+                            self.matrix.val[k] *= 2.0;
+                        }
+                    }
+                }
+            }
+        }
+        isolated
+    }
+
+    /// Assembles and solves; writes the pressure of fluid and wall particles (0 on the
+    /// surface, clipped at 0 when asked). Dummy pressures are left untouched. The previous
+    /// pressure is the initial guess of iterative solvers.
+    pub fn solve(
+        &mut self,
+        input: &PpeInput,
+        params: &PpeParams,
+        pressure: &mut [Real],
+    ) -> Result<PpeInfo, MpsError> {
+        let t0 = Instant::now();
+        let isolated = self.assemble(input, params);
+        let t1 = Instant::now();
+        let nu = self.matrix.n;
+        self.x.clear();
+        self.x.extend(self.particle_of.iter().map(|&p| pressure[p as usize]));
+        let step = input.step;
+        let info = if nu > 0 {
+            self.linear
+                .solve(&self.matrix, &self.rhs, &mut self.x, &params.solver)
+                .map_err(|e| match e {
+                    LinearSolveError::NoConvergence { iterations, rel_residual } => {
+                        MpsError::PpeNotConverged { step, iterations, residual: rel_residual }
+                    }
+                    other => MpsError::PpeFailed { step, reason: other.to_string() },
+                })?
+        } else {
+            Default::default()
+        };
+        let t2 = Instant::now();
+        for (i, p) in pressure.iter_mut().enumerate() {
+            if input.kind[i] == ParticleKind::Dummy {
+                continue;
+            }
+            let k = self.index_of[i];
+            *p = if k == NONE { 0.0 } else { self.x[k as usize] };
+            if params.clip_negative && *p < 0.0 {
+                *p = 0.0;
+            }
+        }
+        let dirichlet = (0..input.kind.len())
+            .filter(|&i| input.kind[i] != ParticleKind::Dummy && input.surface[i])
+            .count();
+        Ok(PpeInfo {
+            unknowns: nu,
+            dirichlet,
+            isolated_clusters: isolated,
+            solver: info.kind,
+            iterations: info.iterations,
+            rel_residual: info.rel_residual,
+            assembly_s: (t1 - t0).as_secs_f64(),
+            solve_s: (t2 - t1).as_secs_f64(),
+        })
+    }
+}

@@ -1,0 +1,603 @@
+//! One projection time step (paper section 3 and Fig. 1; numerics guide 1.10).
+//!
+//! [`Simulation::step`] reads like the paper's algorithm:
+//! 1. time step from the Courant (Eq. 31) and diffusion limits;
+//! 2. neighbour list at `r^n`, number density `n^k`;
+//! 3. turbulence closure: `nu_t` (Eqs. 10-20);
+//! 4. explicit predictor, Eqs. 21-23: `u* = u + dt [ (nu + nu_t) lap u + g ]`, `r* = r + dt u*`;
+//!    moving bodies are placed at `t + dt`; collision model;
+//! 5. number density `n*` at `r*`, free surface (Eq. 28);
+//! 6. PPE (Eq. 24 with the corrected sign), negative pressures clipped;
+//! 7. correction, Eqs. 25-27: `u = u* - dt/rho grad P`, `r = r* + dt (u - u*)`;
+//! 8. dummy pressures, checks for NaN and escaped particles.
+
+use crate::body::RigidBody;
+use crate::boundary::extrapolate_dummy_pressure;
+use crate::clock::{DtLimit, TimeControl};
+use crate::collision::{collide, CollisionParams};
+use crate::error::MpsError;
+use crate::free_surface::{flag_by_count, flag_surface_into};
+use crate::grid::Neighbours;
+use crate::math::{Real, Vec2};
+use crate::operators::{
+    min_pressure_into, neighbour_count_into, number_density_into, pressure_gradient_into, strain_rate,
+    velocity_gradient_into, viscous_term_into, GradientForm,
+};
+use crate::particles::{ParticleKind, ParticleSet};
+use crate::ppe::{LaplacianForm, PpeInfo, PpeInput, PpeParams, PressureSolver, SourceTerm};
+use crate::turbulence::{ClosureInfo, ClosureSpec, FlowContext, TurbulenceClosure};
+use crate::weight::{Radii, Reference, Standard};
+use nalgebra::Matrix2;
+use std::time::Instant;
+
+/// The two operator sets the paper compares (section 5.1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum OperatorVariant {
+    /// Koshizuka & Oka (1996) / Koshizuka et al. (1998): standard gradient, Laplacian and
+    /// number-density source (gamma = 0.2, textbook value).
+    Standard,
+    /// Khayyer & Gotoh: CMPS gradient (2008), HL Laplacian (2010, normalised), HS source
+    /// (2009) with ECS (2011) and a small number-density term.
+    #[default]
+    HigherOrder,
+}
+
+impl OperatorVariant {
+    /// CLI/report slug.
+    pub fn slug(self) -> &'static str {
+        match self {
+            OperatorVariant::Standard => "standard",
+            OperatorVariant::HigherOrder => "higher-order",
+        }
+    }
+
+    /// Parses a slug.
+    pub fn from_slug(s: &str) -> Result<Self, MpsError> {
+        match s {
+            "standard" => Ok(OperatorVariant::Standard),
+            "higher-order" => Ok(OperatorVariant::HigherOrder),
+            o => Err(MpsError::InvalidParams(format!(
+                "unknown operator variant '{o}' (expected standard or higher-order)"
+            ))),
+        }
+    }
+
+    /// Sets the gradient, Laplacian and source term of `p` to this variant.
+    pub fn apply(self, p: &mut SolverParams) {
+        match self {
+            OperatorVariant::Standard => {
+                p.gradient = GradientForm::Standard;
+                p.ppe.laplacian = LaplacianForm::Standard;
+                p.ppe.source = SourceTerm::NumberDensity { gamma: 0.2 };
+                p.ppe.dummy_hydrostatic = true;
+            }
+            OperatorVariant::HigherOrder => {
+                p.gradient = GradientForm::PaperEq6;
+                p.ppe.laplacian = LaplacianForm::HigherOrder;
+                p.ppe.source = SourceTerm::default();
+                p.ppe.dummy_hydrostatic = true;
+            }
+        }
+    }
+}
+
+/// Every solver parameter (house rule 6: plain fields, `Default`, units and symbols).
+#[derive(Clone, Debug)]
+pub struct SolverParams {
+    /// Initial particle spacing `l0` (m).
+    pub l0: Real,
+    /// Fluid density `rho` (kg/m^3).
+    pub rho: Real,
+    /// Molecular kinematic viscosity `nu` (m^2/s); water at 20 C.
+    pub nu: Real,
+    /// Gravity `g` (m/s^2).
+    pub gravity: Vec2,
+    /// Effective radii as multiples of `l0`.
+    pub radii: Radii,
+    /// Free-surface threshold `beta` of Eq. 28.
+    pub beta: Real,
+    /// Neighbour-count surface criterion: also flag particles with fewer than this fraction
+    /// of the lattice neighbour count `N0` (`None` = Eq. 28 alone).
+    pub surface_count_ratio: Option<Real>,
+    /// Pressure-gradient model.
+    pub gradient: GradientForm,
+    /// Pressure Poisson equation.
+    pub ppe: PpeParams,
+    /// Collision model.
+    pub collision: CollisionParams,
+    /// Time-step control.
+    pub time: TimeControl,
+    /// Turbulence closure.
+    pub closure: ClosureSpec,
+    /// Verlet skin of the neighbour list as a multiple of `l0`.
+    pub skin: Real,
+    /// Lower-left corner of the domain (m); a fluid particle outside is an error.
+    pub domain_min: Vec2,
+    /// Upper-right corner of the domain (m).
+    pub domain_max: Vec2,
+}
+
+impl Default for SolverParams {
+    fn default() -> Self {
+        let mut p = Self {
+            l0: 0.01,
+            rho: 1000.0,
+            nu: 1.0e-6,
+            gravity: Vec2::new(0.0, -9.81),
+            radii: Radii::default(),
+            beta: 0.97,
+            surface_count_ratio: None,
+            gradient: GradientForm::PaperEq6,
+            ppe: PpeParams::default(),
+            collision: CollisionParams::default(),
+            time: TimeControl::default(),
+            closure: ClosureSpec::None,
+            skin: 0.3,
+            domain_min: Vec2::new(-1e3, -1e3),
+            domain_max: Vec2::new(1e3, 1e3),
+        };
+        OperatorVariant::HigherOrder.apply(&mut p);
+        p
+    }
+}
+
+impl SolverParams {
+    /// Checks every parameter; the error names the field.
+    pub fn validate(&self) -> Result<(), MpsError> {
+        let bad = |f: &str, v: Real, want: &str| {
+            Err(MpsError::InvalidParams(format!("{f} = {v} is invalid: expected {want}")))
+        };
+        if !(self.l0.is_finite() && self.l0 > 0.0) {
+            return bad("l0", self.l0, "a positive spacing in m");
+        }
+        if !(self.rho.is_finite() && self.rho > 0.0) {
+            return bad("rho", self.rho, "a positive density in kg/m^3");
+        }
+        if !(self.nu.is_finite() && self.nu >= 0.0) {
+            return bad("nu", self.nu, ">= 0 m^2/s");
+        }
+        for (f, v) in [
+            ("radii.number_density", self.radii.number_density),
+            ("radii.gradient", self.radii.gradient),
+            ("radii.laplacian", self.radii.laplacian),
+        ] {
+            if !(v.is_finite() && v > 1.0) {
+                return bad(f, v, "a multiple of l0 greater than 1");
+            }
+        }
+        if !(self.beta > 0.0 && self.beta < 1.0) {
+            return bad("beta", self.beta, "0 < beta < 1");
+        }
+        if !(self.time.dt_max > 0.0 && self.time.dt_max.is_finite()) {
+            return bad("time.dt_max", self.time.dt_max, "a positive time in s");
+        }
+        if !(self.time.courant > 0.0 && self.time.courant <= 1.0) {
+            return bad("time.courant", self.time.courant, "0 < Cr <= 1");
+        }
+        if !(self.time.diffusion_number > 0.0) {
+            return bad("time.diffusion_number", self.time.diffusion_number, "> 0");
+        }
+        if !(self.skin >= 0.0 && self.skin < 2.0) {
+            return bad("skin", self.skin, "0 <= skin < 2 (multiple of l0)");
+        }
+        if !(self.collision.alpha >= 0.0 && self.collision.alpha < 1.0) {
+            return bad("collision.alpha", self.collision.alpha, "0 <= alpha_c < 1");
+        }
+        if !(self.ppe.solver.rel_tol > 0.0 && self.ppe.solver.rel_tol < 1.0) {
+            return bad("ppe.solver.rel_tol", self.ppe.solver.rel_tol, "0 < tol < 1");
+        }
+        self.closure.validate()
+    }
+}
+
+/// Wall-clock time of each stage of the last step (s).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct StageTimes {
+    /// Neighbour search and refreshes.
+    pub neighbours: Real,
+    /// Turbulence closure (gradient, nu_t, transport).
+    pub closure: Real,
+    /// Predictor, body motion and collision.
+    pub predictor: Real,
+    /// PPE assembly.
+    pub ppe_assembly: Real,
+    /// PPE solve.
+    pub ppe_solve: Real,
+    /// Correction, dummy pressure and checks.
+    pub correction: Real,
+}
+
+/// What one step did (house rule 6: results are values, not log lines).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct StepReport {
+    /// Time after the step (s).
+    pub t: Real,
+    /// Step size (s).
+    pub dt: Real,
+    /// Which limit set `dt`.
+    pub dt_limit: DtLimit,
+    /// The PPE solve.
+    pub ppe: PpeInfo,
+    /// Free-surface fluid particles.
+    pub n_surface: usize,
+    /// Largest fluid speed after the step (m/s).
+    pub max_speed: Real,
+    /// Closure report.
+    pub closure: ClosureInfo,
+    /// Colliding pairs.
+    pub collisions: usize,
+    /// Whether the neighbour list was rebuilt.
+    pub rebuilt: bool,
+    /// Stage timings.
+    pub times: StageTimes,
+}
+
+#[derive(Default)]
+struct StepScratch {
+    n_start: Vec<Real>,
+    vel_grad: Vec<Matrix2<Real>>,
+    strain: Vec<Real>,
+    acc: Vec<Vec2>,
+    accel_wall: Vec<Vec2>,
+    vel_star: Vec<Vec2>,
+    p_hat: Vec<Real>,
+    grad_p: Vec<Vec2>,
+    dv: Vec<Vec2>,
+    tmp: Vec<Real>,
+    count: Vec<u32>,
+}
+
+/// A thin owner of the state of one run.
+pub struct Simulation {
+    /// The particles.
+    pub particles: ParticleSet,
+    /// Parameters.
+    pub params: SolverParams,
+    /// Lattice reference values (n0, lambda per radius).
+    pub reference: Reference,
+    /// Neighbour list.
+    pub neighbours: Neighbours,
+    /// PPE solver and its buffers.
+    pub ppe: PressureSolver,
+    /// The turbulence closure.
+    pub closure: Box<dyn TurbulenceClosure>,
+    /// Moving bodies.
+    pub bodies: Vec<RigidBody>,
+    /// Current time (s).
+    pub t: Real,
+    /// Steps taken.
+    pub steps: u64,
+    /// The last step's report.
+    pub last: StepReport,
+    scratch: StepScratch,
+}
+
+impl Simulation {
+    /// Validates the parameters and sets up the run.
+    pub fn new(particles: ParticleSet, params: SolverParams) -> Result<Self, MpsError> {
+        params.validate()?;
+        particles.check_lengths();
+        if particles.count(ParticleKind::Fluid) == 0 {
+            return Err(MpsError::InvalidParams("the case contains no fluid particle".into()));
+        }
+        let reference = Reference::from_lattice::<Standard>(params.l0, &params.radii);
+        let re_max = params.radii.max(params.l0);
+        let closure = params.closure.build(particles.len());
+        let mut sim = Self {
+            neighbours: Neighbours::new(re_max, params.skin * params.l0),
+            particles,
+            reference,
+            ppe: PressureSolver::new(),
+            closure,
+            bodies: Vec::new(),
+            t: 0.0,
+            steps: 0,
+            last: StepReport::default(),
+            scratch: StepScratch::default(),
+            params,
+        };
+        sim.check_state()?;
+        sim.neighbours.update(&sim.particles.pos);
+        let re_n = sim.reference.number_density.re;
+        number_density_into(&sim.neighbours, re_n, &mut sim.particles.n);
+        Ok(sim)
+    }
+
+    /// Adds a moving body.
+    pub fn add_body(&mut self, body: RigidBody) {
+        for &p in &body.particles {
+            self.particles.body[p as usize] = (self.bodies.len() + 1) as u16;
+        }
+        self.bodies.push(body);
+    }
+
+    fn check_state(&self) -> Result<(), MpsError> {
+        let p = &self.particles;
+        for i in 0..p.len() {
+            if !(p.pos[i].x.is_finite() && p.pos[i].y.is_finite()) {
+                return Err(MpsError::NonFinite { step: self.steps, particle: i, field: "position" });
+            }
+            if !(p.vel[i].x.is_finite() && p.vel[i].y.is_finite()) {
+                return Err(MpsError::NonFinite { step: self.steps, particle: i, field: "velocity" });
+            }
+            if !p.pressure[i].is_finite() {
+                return Err(MpsError::NonFinite { step: self.steps, particle: i, field: "pressure" });
+            }
+            if p.kind[i] == ParticleKind::Fluid {
+                let (lo, hi) = (self.params.domain_min, self.params.domain_max);
+                let r = p.pos[i];
+                if r.x < lo.x || r.y < lo.y || r.x > hi.x || r.y > hi.y {
+                    return Err(MpsError::ParticleEscaped { step: self.steps, particle: i, x: r.x, y: r.y });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn max_fluid_speed(&self) -> Real {
+        let p = &self.particles;
+        (0..p.len())
+            .filter(|&i| p.kind[i] == ParticleKind::Fluid)
+            .map(|i| p.vel[i].norm())
+            .fold(0.0, Real::max)
+    }
+
+    /// Advances one step of at most `dt_cap` seconds.
+    pub fn step_capped(&mut self, dt_cap: Real) -> Result<StepReport, MpsError> {
+        let u_max = self.max_fluid_speed();
+        let prm = &self.params;
+        let l0 = prm.l0;
+        let np = self.particles.len();
+        let sc = &mut self.scratch;
+        for v in [&mut sc.n_start, &mut sc.strain, &mut sc.p_hat, &mut sc.tmp] {
+            v.resize(np, 0.0);
+        }
+        for v in [&mut sc.acc, &mut sc.accel_wall, &mut sc.vel_star, &mut sc.grad_p, &mut sc.dv] {
+            v.resize(np, Vec2::zeros());
+        }
+        let mut times = StageTimes::default();
+
+        // 1. Time step.
+        let nu_eff = prm.nu + self.last.closure.max_nu_t;
+        let (mut dt, mut limit) = prm.time.dt(l0, u_max, nu_eff);
+        if dt_cap < dt {
+            dt = dt_cap;
+            limit = DtLimit::Output;
+        }
+        if dt < prm.time.dt_min {
+            return Err(MpsError::InvalidParams(format!(
+                "time step {dt:.3e} s fell below dt_min = {:.3e} s at step {} (flow too fast for l0)",
+                prm.time.dt_min, self.steps
+            )));
+        }
+
+        // 2. Neighbours and number density at r^n.
+        let t0 = Instant::now();
+        let rebuilt = self.neighbours.update(&self.particles.pos);
+        let re_n = self.reference.number_density.re;
+        number_density_into(&self.neighbours, re_n, &mut sc.n_start);
+        times.neighbours += t0.elapsed().as_secs_f64();
+
+        // 3. Turbulence closure.
+        let t0 = Instant::now();
+        let needs = self.closure.needs_strain_rate();
+        if needs {
+            sc.vel_grad.resize(np, Matrix2::zeros());
+            velocity_gradient_into(
+                &self.neighbours,
+                &self.particles.vel,
+                self.reference.gradient.re,
+                self.reference.gradient.n0,
+                &mut sc.vel_grad,
+            );
+            for (s, g) in sc.strain.iter_mut().zip(&sc.vel_grad) {
+                *s = strain_rate(g);
+            }
+        }
+        let closure_info = {
+            let ParticleSet { pos, vel, kind, surface, nu_t, .. } = &mut self.particles;
+            let ctx = FlowContext {
+                pos,
+                vel,
+                kind,
+                surface,
+                n: &sc.n_start,
+                neighbours: &self.neighbours,
+                reference: &self.reference,
+                velocity_gradient: if needs { &sc.vel_grad } else { &[] },
+                strain_rate: if needs { &sc.strain } else { &[] },
+                nu: prm.nu,
+                l0,
+                gravity: prm.gravity,
+                nu_t_max: (prm.time.nu_max_at_dt_max(l0) - prm.nu).max(0.0),
+            };
+            let info = self.closure.eddy_viscosity(&ctx, nu_t)?;
+            self.closure.advance(&ctx, dt)?;
+            info
+        };
+        times.closure += t0.elapsed().as_secs_f64();
+
+        // 4. Predictor (Eqs. 21-23): viscosity + gravity, fluid particles only.
+        let t0 = Instant::now();
+        {
+            let p = &mut self.particles;
+            viscous_term_into(
+                &self.neighbours,
+                &p.kind,
+                &p.vel,
+                prm.nu,
+                &p.nu_t,
+                self.reference.laplacian.re,
+                self.reference.laplacian.n0,
+                self.reference.laplacian.lambda,
+                &mut sc.acc,
+            );
+            for i in 0..np {
+                if p.kind[i] == ParticleKind::Fluid {
+                    p.vel[i] += dt * (sc.acc[i] + prm.gravity);
+                    p.pos[i] += dt * p.vel[i];
+                }
+            }
+            // Moving bodies are placed at t + dt.
+            let t1 = self.t + dt;
+            for b in &self.bodies {
+                let (s, v, a) = (b.motion.displacement(t1), b.motion.velocity(t1), b.motion.acceleration(t1));
+                for (&q, r0) in b.particles.iter().zip(&b.rest) {
+                    p.pos[q as usize] = r0 + s;
+                    p.vel[q as usize] = v;
+                    sc.accel_wall[q as usize] = a;
+                }
+            }
+        }
+        times.predictor += t0.elapsed().as_secs_f64();
+        let t0 = Instant::now();
+        self.neighbours.update(&self.particles.pos);
+        times.neighbours += t0.elapsed().as_secs_f64();
+        let t0 = Instant::now();
+        let collisions = collide(
+            &self.neighbours,
+            &self.particles.kind,
+            &mut self.particles.pos,
+            &mut self.particles.vel,
+            l0,
+            dt,
+            &prm.collision,
+            &mut sc.dv,
+        );
+        times.predictor += t0.elapsed().as_secs_f64();
+
+        // 5. n* and the free surface at r*.
+        let t0 = Instant::now();
+        if collisions > 0 {
+            self.neighbours.update(&self.particles.pos);
+        }
+        number_density_into(&self.neighbours, re_n, &mut self.particles.n);
+        flag_surface_into(
+            &self.particles.kind,
+            &self.particles.n,
+            prm.beta,
+            self.reference.number_density.n0,
+            &mut self.particles.surface,
+        );
+        if let Some(ratio) = prm.surface_count_ratio {
+            sc.count.resize(np, 0);
+            neighbour_count_into(&self.neighbours, re_n, &mut sc.count);
+            flag_by_count(
+                &self.particles.kind,
+                &sc.count,
+                ratio,
+                self.reference.number_density.count,
+                &mut self.particles.surface,
+            );
+        }
+        times.neighbours += t0.elapsed().as_secs_f64();
+
+        // 6. PPE. With the hydrostatic dummy coupling, the wall's Neumann condition for
+        // gravity is imposed by the dummies; the divergence source must then see the
+        // predicted velocity without its gravity increment, or gravity would be counted
+        // twice at the walls (in the interior the uniform g dt has no divergence anyway).
+        sc.vel_star.copy_from_slice(&self.particles.vel);
+        if prm.ppe.dummy_hydrostatic {
+            for i in 0..np {
+                if self.particles.kind[i] == ParticleKind::Fluid {
+                    sc.vel_star[i] -= dt * prm.gravity;
+                }
+            }
+        }
+        let ppe_info = {
+            let p = &mut self.particles;
+            let input = PpeInput {
+                nb: &self.neighbours,
+                kind: &p.kind,
+                surface: &p.surface,
+                vel: &sc.vel_star,
+                n_star: &p.n,
+                n_start: &sc.n_start,
+                accel: &sc.accel_wall,
+                reference: &self.reference,
+                rho: prm.rho,
+                dt,
+                gravity: prm.gravity,
+                step: self.steps,
+            };
+            self.ppe.solve(&input, &prm.ppe, &mut p.pressure)?
+        };
+        times.ppe_assembly = ppe_info.assembly_s;
+        times.ppe_solve = ppe_info.solve_s;
+
+        // 7. Correction (Eqs. 25-27).
+        let t0 = Instant::now();
+        {
+            let p = &mut self.particles;
+            let re_g = self.reference.gradient.re;
+            min_pressure_into(&self.neighbours, &p.kind, &p.pressure, re_g, &mut sc.p_hat);
+            pressure_gradient_into(
+                &self.neighbours,
+                &p.kind,
+                &p.pressure,
+                &sc.p_hat,
+                re_g,
+                self.reference.gradient.n0,
+                prm.gradient,
+                &mut sc.grad_p,
+            );
+            for i in 0..np {
+                if p.kind[i] == ParticleKind::Fluid {
+                    let du = -(dt / prm.rho) * sc.grad_p[i];
+                    p.vel[i] += du;
+                    p.pos[i] += dt * du;
+                }
+            }
+            // 8. Dummy pressures (output and probes).
+            extrapolate_dummy_pressure(
+                &self.neighbours,
+                &p.kind,
+                &sc.accel_wall,
+                prm.rho,
+                prm.gravity,
+                re_n,
+                &mut p.pressure,
+                &mut sc.tmp,
+            );
+        }
+        self.t += dt;
+        self.steps += 1;
+        self.check_state()?;
+        times.correction += t0.elapsed().as_secs_f64();
+
+        let max_speed = self.max_fluid_speed();
+        let p = &self.particles;
+        let n_surface = (0..np).filter(|&i| p.kind[i] == ParticleKind::Fluid && p.surface[i]).count();
+        self.last = StepReport {
+            t: self.t,
+            dt,
+            dt_limit: limit,
+            ppe: ppe_info,
+            n_surface,
+            max_speed,
+            closure: closure_info,
+            collisions,
+            rebuilt,
+            times,
+        };
+        Ok(self.last)
+    }
+
+    /// Advances one step.
+    pub fn step(&mut self) -> Result<StepReport, MpsError> {
+        self.step_capped(Real::INFINITY)
+    }
+
+    /// Steps until `t_end`, landing on it exactly; `on_step` sees every report.
+    pub fn run_until(
+        &mut self,
+        t_end: Real,
+        mut on_step: impl FnMut(&Simulation, &StepReport),
+    ) -> Result<(), MpsError> {
+        while self.t < t_end - 1e-12 {
+            let rep = self.step_capped(t_end - self.t)?;
+            on_step(self, &rep);
+        }
+        Ok(())
+    }
+}

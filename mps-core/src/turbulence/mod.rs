@@ -1,0 +1,151 @@
+//! Turbulence closures (paper section 2.2, Eqs. 10-20; numerics guide sections 2 and 3).
+//!
+//! Every closure implements [`TurbulenceClosure`] and is chosen by a named [`ClosureSpec`]
+//! variant; [`ClosureSpec::build`] is the only place that matches on the variant (house
+//! rule 3), so cases and the harness never branch on the closure.
+//!
+//! Call order inside a step (see `step.rs`): the stepper computes the velocity gradient and
+//! the strain rate once at the start-of-step state, hands them over in a [`FlowContext`],
+//! asks for `nu_t` ([`TurbulenceClosure::eddy_viscosity`]) for the viscous predictor, then
+//! calls [`TurbulenceClosure::advance`] with the same context (explicit transport of k and
+//! epsilon from step n to n + 1 uses only step-n data).
+
+mod constant_eddy;
+mod none;
+
+pub use constant_eddy::ConstantEddy;
+pub use none::NoClosure;
+
+use crate::error::MpsError;
+use crate::grid::Neighbours;
+use crate::math::{Real, Vec2};
+use crate::particles::ParticleKind;
+use crate::weight::Reference;
+use nalgebra::Matrix2;
+
+/// What the stepper computed once and hands to the closure.
+pub struct FlowContext<'a> {
+    /// Positions (m).
+    pub pos: &'a [Vec2],
+    /// Velocities (m/s).
+    pub vel: &'a [Vec2],
+    /// Particle kinds.
+    pub kind: &'a [ParticleKind],
+    /// Free-surface flags of the last PPE.
+    pub surface: &'a [bool],
+    /// Number density at the start of the step.
+    pub n: &'a [Real],
+    /// Neighbour list refreshed at `pos`.
+    pub neighbours: &'a Neighbours,
+    /// Lattice reference values.
+    pub reference: &'a Reference,
+    /// Velocity gradient `du_a/dx_b` per particle (1/s); empty when the closure said it
+    /// does not need it.
+    pub velocity_gradient: &'a [Matrix2<Real>],
+    /// Strain rate `S` of Eq. 17 per particle (1/s); empty likewise.
+    pub strain_rate: &'a [Real],
+    /// Molecular kinematic viscosity `nu` (m^2/s).
+    pub nu: Real,
+    /// Particle spacing `l0` (m).
+    pub l0: Real,
+    /// Gravity (m/s^2).
+    pub gravity: Vec2,
+    /// Cap on `nu_t` from the explicit diffusion limit at the target step (m^2/s).
+    pub nu_t_max: Real,
+}
+
+/// What one eddy-viscosity evaluation reports.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ClosureInfo {
+    /// Largest `nu_t` after capping (m^2/s).
+    pub max_nu_t: Real,
+    /// Number of particles where the diffusion cap was active.
+    pub capped: usize,
+}
+
+/// A turbulence closure: owns its private state (k and epsilon for k-epsilon).
+pub trait TurbulenceClosure: Send {
+    /// Report slug (the CLI name).
+    fn name(&self) -> &'static str;
+    /// Whether the closure needs the velocity gradient and strain rate.
+    fn needs_strain_rate(&self) -> bool {
+        false
+    }
+    /// Writes `nu_t` of every particle (0 for solids).
+    fn eddy_viscosity(&mut self, ctx: &FlowContext, nu_t: &mut [Real]) -> Result<ClosureInfo, MpsError>;
+    /// Advances transported quantities by `dt` (no-op for algebraic closures).
+    fn advance(&mut self, _ctx: &FlowContext, _dt: Real) -> Result<(), MpsError> {
+        Ok(())
+    }
+    /// Reorders private per-particle state like `ParticleSet::permute`.
+    fn permute(&mut self, _perm: &[u32]) {}
+    /// Named per-particle output fields (e.g. `k`, `epsilon`).
+    fn fields(&self) -> Vec<(&'static str, &[Real])> {
+        Vec::new()
+    }
+}
+
+/// The closure families, by name (house rule 3: an explicit `None`, never an integer code).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum ClosureSpec {
+    /// No turbulence model: molecular viscosity only.
+    #[default]
+    None,
+    /// Constant eddy viscosity (the paper's Fig. 12 uses 0.002 m^2/s).
+    ConstantEddy {
+        /// Eddy viscosity `nu_t` (m^2/s).
+        nu_t: Real,
+    },
+}
+
+impl ClosureSpec {
+    /// CLI names of every family, in report order.
+    pub const NAMES: [&'static str; 4] = ["none", "constant", "mixing-length", "k-epsilon"];
+
+    /// The CLI/report slug.
+    pub fn slug(&self) -> &'static str {
+        match self {
+            ClosureSpec::None => "none",
+            ClosureSpec::ConstantEddy { .. } => "constant",
+        }
+    }
+
+    /// The default spec of a family from its CLI name.
+    pub fn from_slug(name: &str) -> Result<Self, MpsError> {
+        match name {
+            "none" => Ok(ClosureSpec::None),
+            "constant" => Ok(ClosureSpec::ConstantEddy { nu_t: 0.002 }),
+            other => Err(MpsError::InvalidParams(format!(
+                "unknown closure '{other}' (expected one of: {})",
+                Self::NAMES.join(", ")
+            ))),
+        }
+    }
+
+    /// Every implemented family with its default constants (what the harness iterates).
+    pub fn all() -> Vec<Self> {
+        Self::NAMES.iter().filter_map(|n| Self::from_slug(n).ok()).collect()
+    }
+
+    /// Builds the closure for `n` particles: the only match on the family.
+    pub fn build(&self, _n: usize) -> Box<dyn TurbulenceClosure> {
+        match *self {
+            ClosureSpec::None => Box::new(NoClosure),
+            ClosureSpec::ConstantEddy { nu_t } => Box::new(ConstantEddy { nu_t }),
+        }
+    }
+
+    /// Checks the constants.
+    pub fn validate(&self) -> Result<(), MpsError> {
+        match *self {
+            ClosureSpec::None => Ok(()),
+            ClosureSpec::ConstantEddy { nu_t } => {
+                if nu_t.is_finite() && nu_t >= 0.0 {
+                    Ok(())
+                } else {
+                    Err(MpsError::InvalidParams(format!("constant eddy viscosity must be >= 0, got {nu_t}")))
+                }
+            }
+        }
+    }
+}
