@@ -333,6 +333,31 @@ mod tests {
         }
     }
 
+    /// The CMPS bracket `(P_i + P_j) - (P^_i + P^_j)` with `P^` the local minimum (Eq. 7) is
+    /// blind to a linear pressure field on the lattice: `P - P^` is then constant, so the
+    /// bracket is constant and its sum vanishes. A hydrostatic column gets no support and
+    /// free-falls. The Eq. 6 bracket `(P_i + P_j) - 2 P^_i` and the standard one are exact.
+    /// This is why the higher-order variant uses the Eq. 6 form (numerics guide F2 reads
+    /// CMPS as consistent; this test shows it is not with a neighbourhood-minimum P^).
+    #[test]
+    fn gradient_forms_on_a_hydrostatic_field() {
+        let (pos, c, nb, s, re) = setup(2.1);
+        let p: Vec<Real> = pos.iter().map(|r| 1000.0 - 9810.0 * r.y).collect();
+        let kind = vec![ParticleKind::Fluid; pos.len()];
+        let mut phat = vec![0.0; pos.len()];
+        min_pressure_into(&nb, &kind, &p, re, &mut phat);
+        let mut g = vec![Vec2::zeros(); pos.len()];
+        for (form, expect) in [
+            (GradientForm::Standard, -9810.0),
+            (GradientForm::PaperEq6, -9810.0),
+            (GradientForm::Cmps, 0.0),
+        ] {
+            pressure_gradient_into(&nb, &kind, &p, &phat, re, s.n0, form, &mut g);
+            assert!((g[c].y - expect).abs() < 1e-6 * 9810.0, "{form:?}: {}", g[c].y);
+            assert!(g[c].x.abs() < 1e-6 * 9810.0);
+        }
+    }
+
     #[test]
     fn laplacian_of_quadratic_is_exact() {
         for re_f in [2.1, 3.1, 4.0] {

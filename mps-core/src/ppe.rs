@@ -372,3 +372,127 @@ impl PressureSolver {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::linalg::solve_dense;
+    use crate::weight::Radii;
+
+    /// A small water block in a tank corner made of lattice particles, jittered, with the
+    /// top two rows above `beta n0` removed so that a free surface exists.
+    fn block(jitter: Real) -> (Vec<Vec2>, Vec<ParticleKind>, Reference) {
+        let l0 = 0.01;
+        let mut s = 9u64;
+        let mut rnd = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((s >> 11) as Real) / ((1u64 << 53) as Real) - 0.5
+        };
+        let (mut pos, mut kind) = (Vec::new(), Vec::new());
+        for j in -4i32..12 {
+            for i in -4i32..14 {
+                let solid = j < 0 || i < 0 || i >= 10;
+                let layer = (-j).max(-i).max(i - 9).max(0);
+                let k = if !solid {
+                    ParticleKind::Fluid
+                } else if layer == 1 {
+                    ParticleKind::Wall
+                } else {
+                    ParticleKind::Dummy
+                };
+                if !solid && j >= 10 {
+                    continue;
+                }
+                let jit = if k == ParticleKind::Fluid { jitter } else { 0.0 };
+                pos.push(Vec2::new((i as Real + 0.5 + jit * rnd()) * l0, (j as Real + 0.5 + jit * rnd()) * l0));
+                kind.push(k);
+            }
+        }
+        (pos, kind, Reference::from_lattice::<Standard>(l0, &Radii::default()))
+    }
+
+    fn solve_block(params: &PpeParams, vel_of: impl Fn(Vec2) -> Vec2) -> (PressureSolver, Vec<Real>, Vec<ParticleKind>) {
+        let (pos, kind, r) = block(0.1);
+        let mut nb = Neighbours::new(r.laplacian.re, 0.0);
+        nb.rebuild(&pos);
+        let np = pos.len();
+        let mut n = vec![0.0; np];
+        crate::operators::number_density_into(&nb, r.number_density.re, &mut n);
+        let mut surface = vec![false; np];
+        crate::free_surface::flag_surface_into(&kind, &n, 0.97, r.number_density.n0, &mut surface);
+        let vel: Vec<Vec2> =
+            pos.iter().zip(&kind).map(|(p, k)| if *k == ParticleKind::Fluid { vel_of(*p) } else { Vec2::zeros() }).collect();
+        let accel = vec![Vec2::zeros(); np];
+        let input = PpeInput {
+            nb: &nb,
+            kind: &kind,
+            surface: &surface,
+            vel: &vel,
+            n_star: &n,
+            n_start: &n,
+            accel: &accel,
+            reference: &r,
+            rho: 1000.0,
+            dt: 1e-3,
+            gravity: Vec2::new(0.0, -9.81),
+            step: 0,
+        };
+        let mut solver = PressureSolver::new();
+        let mut p = vec![0.0; np];
+        let info = solver.solve(&input, params, &mut p).expect("PPE solves");
+        assert!(info.unknowns > 50 && info.dirichlet > 5);
+        (solver, p, kind)
+    }
+
+    #[test]
+    fn matrix_is_symmetric_with_positive_diagonal() {
+        for lap in [LaplacianForm::Standard, LaplacianForm::HigherOrder] {
+            let params = PpeParams { laplacian: lap, ..Default::default() };
+            let (s, _, _) = solve_block(&params, |_| Vec2::zeros());
+            assert!(s.matrix.is_symmetric(1e-12));
+            let mut d = vec![0.0; s.matrix.n];
+            s.matrix.diagonal_into(&mut d);
+            assert!(d.iter().all(|&v| v > 0.0));
+        }
+    }
+
+    #[test]
+    fn sparse_solution_equals_dense_solve() {
+        for kind in [LinearSolverKind::Cholesky, LinearSolverKind::Ic0Cg] {
+            let params = PpeParams {
+                solver: LinearSolverParams { kind, rel_tol: 1e-12, ..Default::default() },
+                clip_negative: false,
+                ..Default::default()
+            };
+            let (s, p, _) = solve_block(&params, |r| Vec2::new(0.0, -0.05 * r.y));
+            let dense = solve_dense(&s.matrix, &s.rhs).expect("dense SPD solve");
+            let scale = dense.iter().map(|v| v.abs()).fold(0.0, Real::max);
+            for (k, &ip) in s.particle_of.iter().enumerate() {
+                // 1e-9 relative: both are direct/converged solves of the same system.
+                assert!((p[ip as usize] - dense[k]).abs() <= 1e-9 * scale, "{kind:?} row {k}");
+            }
+        }
+    }
+
+    #[test]
+    fn compression_gives_positive_pressure() {
+        // Converging velocity field u = -c (x - xc, y - yc): div u < 0 everywhere, so the
+        // corrected-sign PPE (guide F1) must give a pressure maximum (P > 0 inside).
+        for source in [
+            SourceTerm::Mixed { gamma: 0.01 },
+            SourceTerm::HigherOrder { gamma: 0.0, ecs: false },
+        ] {
+            let params = PpeParams { source, dummy_hydrostatic: false, clip_negative: false, ..Default::default() };
+            let (s, p, kind) = solve_block(&params, |r| -0.5 * (r - Vec2::new(0.05, 0.05)));
+            let fluid_unknowns: Vec<Real> = s
+                .particle_of
+                .iter()
+                .map(|&i| i as usize)
+                .filter(|&i| kind[i] == ParticleKind::Fluid)
+                .map(|i| p[i])
+                .collect();
+            let mean = fluid_unknowns.iter().sum::<Real>() / fluid_unknowns.len() as Real;
+            assert!(mean > 0.0, "{source:?}: mean pressure {mean}");
+        }
+    }
+}
