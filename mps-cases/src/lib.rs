@@ -96,6 +96,9 @@ pub struct RunOutput {
     pub tables: Vec<ProbeTable>,
     /// Metrics (including `particles`, `steps`, `wall_time_s`).
     pub metrics: Vec<Metric>,
+    /// The solver error that ended the run early, if any (tables and metrics then cover
+    /// the run up to that point, and a `failed_at_s` metric is present).
+    pub error: Option<String>,
 }
 
 /// A benchmark case of the paper.
@@ -156,13 +159,18 @@ pub fn run_case(
         sim.add_body(b);
     }
     let clock = Instant::now();
+    let mut error = None;
     for &stop in &stops {
-        sim.run_until(stop, |s, _| {
+        let res = sim.run_until(stop, |s, _| {
             for p in probes.iter_mut() {
                 p.sample(s);
             }
             progress(s.t, end);
-        })?;
+        });
+        if let Err(e) = res {
+            error = Some(e.to_string());
+            break;
+        }
     }
     let wall = clock.elapsed().as_secs_f64();
     let tables: Vec<ProbeTable> = probes.into_iter().flat_map(|p| p.finish()).collect();
@@ -170,5 +178,8 @@ pub fn run_case(
     metrics.push(Metric::plain("particles", n_particles as Real, "1", "run"));
     metrics.push(Metric::plain("steps", sim.steps as Real, "1", "run"));
     metrics.push(Metric::plain("wall_time_s", wall, "s", "run"));
-    Ok(RunOutput { tables, metrics })
+    if let Some(e) = &error {
+        metrics.push(Metric::plain("failed_at_s", sim.t, "s", e));
+    }
+    Ok(RunOutput { tables, metrics, error })
 }

@@ -12,6 +12,7 @@ fn every_case_every_closure_runs_a_few_steps() {
                 let opts = RunOptions { closure, variant, resolution: 0.5, end_time: Some(0.03) };
                 let out = run_case(case.as_ref(), &opts, |_, _| {})
                     .unwrap_or_else(|e| panic!("{} {:?} {:?}: {e}", case.id(), closure, variant));
+                assert!(out.error.is_none(), "{} {closure:?} {variant:?}: {:?}", case.id(), out.error);
                 for name in ["particles", "steps", "wall_time_s"] {
                     assert!(out.metrics.iter().any(|m| m.metric == name), "{name} missing");
                 }

@@ -7,6 +7,7 @@
 //! mps-validate report [--out reports] [--resolution paper|F]
 //! ```
 
+mod check;
 mod output;
 mod plots;
 mod report;
@@ -55,6 +56,15 @@ enum Command {
         /// Resolution: `paper` or a refinement factor.
         #[arg(long, default_value = "paper")]
         resolution: String,
+        /// End time of every run in seconds (default: each case's own; for quick looks).
+        #[arg(long)]
+        end_time: Option<f64>,
+        /// Exit non-zero when a metric violates `mps-validate/tolerances.toml`.
+        #[arg(long)]
+        check: bool,
+        /// Tolerances file for --check.
+        #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/tolerances.toml"))]
+        tolerances: PathBuf,
     },
 }
 
@@ -95,6 +105,9 @@ fn real_main() -> Result<()> {
             let outp = run_case(case.as_ref(), &opts, |t, end| report::tick(&bar, t, end))
                 .with_context(|| format!("running {}", case.id()))?;
             bar.finish();
+            if let Some(e) = &outp.error {
+                eprintln!("warning: the run stopped early: {e}");
+            }
             let rows: Vec<MetricRow> = outp
                 .metrics
                 .iter()
@@ -114,11 +127,27 @@ fn real_main() -> Result<()> {
                 println!("{:<32} {:>14.6e} {}", r.metric.metric, r.metric.value, r.metric.unit);
             }
             println!("wrote {}", out.join("metrics.csv").display());
-            Ok(())
+            match outp.error {
+                Some(e) => bail!("run failed: {e} (partial results written)"),
+                None => Ok(()),
+            }
         }
-        Command::Report { out, resolution } => {
+        Command::Report { out, resolution, end_time, check, tolerances } => {
             let (res, label) = parse_resolution(&resolution)?;
-            report::report(&out, res, &label)
+            let tols = if check { Some(check::load(&tolerances)?) } else { None };
+            report::report(&out, res, &label, end_time)?;
+            if let Some(tols) = tols {
+                let rows = output::read_metrics_csv(&out.join("metrics.csv"))?;
+                let bad = check::violations(&rows, &tols);
+                for b in &bad {
+                    eprintln!("FAIL {b}");
+                }
+                if !bad.is_empty() {
+                    bail!("{} metric(s) outside tolerance", bad.len());
+                }
+                println!("check passed: every metric within {}", tolerances.display());
+            }
+            Ok(())
         }
     }
 }

@@ -46,7 +46,7 @@ impl RunKey {
 }
 
 /// Runs the matrix and writes the report into `out`.
-pub fn report(out: &Path, res: f64, res_label: &str) -> Result<()> {
+pub fn report(out: &Path, res: f64, res_label: &str, end_time: Option<f64>) -> Result<()> {
     let started = Instant::now();
     let mut keys = Vec::new();
     for variant in [OperatorVariant::Standard, OperatorVariant::HigherOrder] {
@@ -66,7 +66,7 @@ pub fn report(out: &Path, res: f64, res_label: &str) -> Result<()> {
         .map(|k| {
             let case = case_by_id(k.case)?;
             let bar = mp.add(run_bar(&format!("{} {} {}", k.case, k.closure.slug(), k.variant.slug())));
-            let opts = RunOptions { closure: k.closure, variant: k.variant, resolution: res, end_time: None };
+            let opts = RunOptions { closure: k.closure, variant: k.variant, resolution: res, end_time };
             let o = run_case(case.as_ref(), &opts, |t, e| tick(&bar, t, e))
                 .with_context(|| format!("run {}", k.dir_name(res_label)))?;
             bar.finish();
@@ -81,6 +81,9 @@ pub fn report(out: &Path, res: f64, res_label: &str) -> Result<()> {
     }
     let mut rows = Vec::new();
     for (k, o) in &runs {
+        if let Some(e) = &o.error {
+            eprintln!("warning: {} stopped early: {e}", k.dir_name(res_label));
+        }
         let dir = out.join("runs").join(k.dir_name(res_label));
         for t in &o.tables {
             write_atomic(&dir.join("probes").join(format!("{}.csv", t.name)), &probe_csv(t)?)?;

@@ -11,9 +11,13 @@
 //! epsilon from step n to n + 1 uses only step-n data).
 
 mod constant_eddy;
+mod k_epsilon;
+mod mixing_length;
 mod none;
 
 pub use constant_eddy::ConstantEddy;
+pub use k_epsilon::KEpsilon;
+pub use mixing_length::{MixingLength, ShearVelocity};
 pub use none::NoClosure;
 
 use crate::error::MpsError;
@@ -96,6 +100,32 @@ pub enum ClosureSpec {
         /// Eddy viscosity `nu_t` (m^2/s).
         nu_t: Real,
     },
+    /// Parabolic eddy viscosity of Eq. 10, `nu_t = kappa u* z (1 - z/H)` (numerics guide 2).
+    MixingLength {
+        /// von Karman constant `kappa` (dimensionless; 0.41).
+        kappa: Real,
+        /// Where the shear velocity `u*` comes from (default: local, option A of guide 2).
+        shear_velocity: ShearVelocity,
+    },
+    /// Standard k-epsilon model, Eqs. 11-20 (numerics guide 3).
+    KEpsilon {
+        /// `C_mu` of Eq. 11 (dimensionless; 0.09).
+        c_mu: Real,
+        /// Turbulent Prandtl number of k, `sigma_k` of Eq. 14 (dimensionless; 1.0).
+        sigma_k: Real,
+        /// Turbulent Prandtl number of epsilon, `sigma_eps` of Eq. 20 (dimensionless; 1.3).
+        sigma_eps: Real,
+        /// `C_eps,1` of Eq. 18 (dimensionless; 1.44).
+        c1: Real,
+        /// `C_eps,2` of Eq. 18 (dimensionless; 1.92).
+        c2: Real,
+        /// Initial turbulent kinetic energy `k0` (m^2/s^2).
+        k0: Real,
+        /// Initial eddy viscosity `nu_t0` (m^2/s); sets `eps0 = C_mu k0^2 / nu_t0`.
+        nu_t0: Real,
+        /// Whether the production limiter of Eq. 16 is on (`false` gives `P_k = nu_t S^2`).
+        limiter: bool,
+    },
 }
 
 impl ClosureSpec {
@@ -107,6 +137,8 @@ impl ClosureSpec {
         match self {
             ClosureSpec::None => "none",
             ClosureSpec::ConstantEddy { .. } => "constant",
+            ClosureSpec::MixingLength { .. } => "mixing-length",
+            ClosureSpec::KEpsilon { .. } => "k-epsilon",
         }
     }
 
@@ -115,6 +147,23 @@ impl ClosureSpec {
         match name {
             "none" => Ok(ClosureSpec::None),
             "constant" => Ok(ClosureSpec::ConstantEddy { nu_t: 0.002 }),
+            "mixing-length" => {
+                let d = MixingLength::default();
+                Ok(ClosureSpec::MixingLength { kappa: d.kappa, shear_velocity: d.shear_velocity })
+            }
+            "k-epsilon" => {
+                let d = KEpsilon::default();
+                Ok(ClosureSpec::KEpsilon {
+                    c_mu: d.c_mu,
+                    sigma_k: d.sigma_k,
+                    sigma_eps: d.sigma_eps,
+                    c1: d.c1,
+                    c2: d.c2,
+                    k0: d.k0,
+                    nu_t0: d.nu_t0,
+                    limiter: d.limiter,
+                })
+            }
             other => Err(MpsError::InvalidParams(format!(
                 "unknown closure '{other}' (expected one of: {})",
                 Self::NAMES.join(", ")
@@ -128,10 +177,18 @@ impl ClosureSpec {
     }
 
     /// Builds the closure for `n` particles: the only match on the family.
-    pub fn build(&self, _n: usize) -> Box<dyn TurbulenceClosure> {
+    pub fn build(&self, n: usize) -> Box<dyn TurbulenceClosure> {
         match *self {
             ClosureSpec::None => Box::new(NoClosure),
             ClosureSpec::ConstantEddy { nu_t } => Box::new(ConstantEddy { nu_t }),
+            ClosureSpec::MixingLength { kappa, shear_velocity } => {
+                Box::new(MixingLength { kappa, shear_velocity, ..MixingLength::default() })
+            }
+            ClosureSpec::KEpsilon { c_mu, sigma_k, sigma_eps, c1, c2, k0, nu_t0, limiter } => {
+                let mut ke = KEpsilon { c_mu, sigma_k, sigma_eps, c1, c2, k0, nu_t0, limiter, ..KEpsilon::default() };
+                ke.reset(n);
+                Box::new(ke)
+            }
         }
     }
 
@@ -146,6 +203,33 @@ impl ClosureSpec {
                     Err(MpsError::InvalidParams(format!("constant eddy viscosity must be >= 0, got {nu_t}")))
                 }
             }
+            // The shear-velocity choice is an enum: nothing to check beyond kappa.
+            ClosureSpec::MixingLength { kappa, shear_velocity: _ } => positive("mixing-length", &[("kappa", kappa)]),
+            ClosureSpec::KEpsilon { c_mu, sigma_k, sigma_eps, c1, c2, k0, nu_t0, limiter: _ } => positive(
+                "k-epsilon",
+                &[
+                    ("c_mu", c_mu),
+                    ("sigma_k", sigma_k),
+                    ("sigma_eps", sigma_eps),
+                    ("c1", c1),
+                    ("c2", c2),
+                    ("k0", k0),
+                    ("nu_t0", nu_t0),
+                ],
+            ),
         }
     }
+}
+
+/// `Ok` when every named constant is finite and strictly positive, else an error naming the
+/// first offending field.
+fn positive(family: &str, fields: &[(&str, Real)]) -> Result<(), MpsError> {
+    for &(name, v) in fields {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(MpsError::InvalidParams(format!(
+                "{family} closure: {name} = {v} is invalid: expected a finite value > 0"
+            )));
+        }
+    }
+    Ok(())
 }
