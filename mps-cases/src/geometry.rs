@@ -43,7 +43,11 @@ impl Tank {
     pub fn build(&self, l0: Real, p: &mut ParticleSet) {
         let l = self.layers;
         let i_lo = if self.left_wall { -l } else { 0 };
-        let i_hi = if self.right_wall { self.nx + l } else { self.nx };
+        let i_hi = if self.right_wall {
+            self.nx + l
+        } else {
+            self.nx
+        };
         for j in -l..self.ny_wall {
             for i in i_lo..i_hi {
                 // Distance, in layers, outside the interior.
@@ -54,7 +58,11 @@ impl Tank {
                 if layer == 0 {
                     continue;
                 }
-                let kind = if layer == 1 { ParticleKind::Wall } else { ParticleKind::Dummy };
+                let kind = if layer == 1 {
+                    ParticleKind::Wall
+                } else {
+                    ParticleKind::Dummy
+                };
                 p.push(site(i, j, l0), Vec2::zeros(), kind);
             }
         }
@@ -103,7 +111,13 @@ mod tests {
     fn wall_particles_and_near_wall_fluid_have_full_number_density() {
         let l0 = 0.01;
         let mut p = ParticleSet::new();
-        let tank = Tank { nx: 10, ny_wall: 14, layers: solid_layers(3.1), left_wall: true, right_wall: true };
+        let tank = Tank {
+            nx: 10,
+            ny_wall: 14,
+            layers: solid_layers(3.1),
+            left_wall: true,
+            right_wall: true,
+        };
         tank.build(l0, &mut p);
         fill_fluid(&mut p, l0, (0, 10), (0, 10), |_| true);
         let mut nb = Neighbours::new(3.1 * l0, 0.0);
@@ -117,7 +131,12 @@ mod tests {
             // the free surface must see exactly the lattice n0 (to rounding).
             let submerged = r.y < 10.0 * l0 - 2.5 * l0;
             if submerged && p.kind[i] != ParticleKind::Dummy {
-                assert!((n[i] - n0).abs() < 1e-9 * n0, "{:?} at {r:?}: {} vs {n0}", p.kind[i], n[i]);
+                assert!(
+                    (n[i] - n0).abs() < 1e-9 * n0,
+                    "{:?} at {r:?}: {} vs {n0}",
+                    p.kind[i],
+                    n[i]
+                );
             }
         }
     }

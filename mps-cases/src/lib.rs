@@ -61,12 +61,30 @@ pub struct Metric {
 impl Metric {
     /// A metric without reference.
     pub fn plain(metric: &str, value: Real, unit: &str, source: &str) -> Self {
-        Self { metric: metric.into(), value, reference: None, rel_error: None, unit: unit.into(), source: source.into() }
+        Self {
+            metric: metric.into(),
+            value,
+            reference: None,
+            rel_error: None,
+            unit: unit.into(),
+            source: source.into(),
+        }
     }
     /// A metric with a reference; the relative error is computed.
     pub fn against(metric: &str, value: Real, reference: Real, unit: &str, source: &str) -> Self {
-        let rel = if reference != 0.0 { Some((value - reference) / reference) } else { None };
-        Self { metric: metric.into(), value, reference: Some(reference), rel_error: rel, unit: unit.into(), source: source.into() }
+        let rel = if reference != 0.0 {
+            Some((value - reference) / reference)
+        } else {
+            None
+        };
+        Self {
+            metric: metric.into(),
+            value,
+            reference: Some(reference),
+            rel_error: rel,
+            unit: unit.into(),
+            source: source.into(),
+        }
     }
 }
 
@@ -85,7 +103,12 @@ pub struct RunOptions {
 
 impl Default for RunOptions {
     fn default() -> Self {
-        Self { closure: ClosureSpec::None, variant: OperatorVariant::HigherOrder, resolution: 1.0, end_time: None }
+        Self {
+            closure: ClosureSpec::None,
+            variant: OperatorVariant::HigherOrder,
+            resolution: 1.0,
+            end_time: None,
+        }
     }
 }
 
@@ -112,7 +135,12 @@ pub trait Case: Sync {
     /// The probes of a run.
     fn probes(&self, scene: &Scene) -> Vec<Box<dyn Probe>>;
     /// Metrics from the finished tables.
-    fn metrics(&self, scene_params: &SolverParams, end_time: Real, tables: &[ProbeTable]) -> Vec<Metric>;
+    fn metrics(
+        &self,
+        scene_params: &SolverParams,
+        end_time: Real,
+        tables: &[ProbeTable],
+    ) -> Vec<Metric>;
 }
 
 /// Every case, in report order.
@@ -125,7 +153,9 @@ pub fn case_by_id(id: &str) -> Result<Box<dyn Case>, CaseError> {
     let all = all_cases();
     let names: Vec<&str> = all.iter().map(|c| c.id()).collect();
     let joined = names.join(", ");
-    all.into_iter().find(|c| c.id() == id).ok_or_else(|| CaseError::UnknownCase(id.into(), joined))
+    all.into_iter()
+        .find(|c| c.id() == id)
+        .ok_or_else(|| CaseError::UnknownCase(id.into(), joined))
 }
 
 /// Runs a case: builds the scene, steps to the end time landing on every probe stop time,
@@ -137,18 +167,27 @@ pub fn run_case(
     mut progress: impl FnMut(Real, Real),
 ) -> Result<RunOutput, CaseError> {
     if !(opts.resolution.is_finite() && opts.resolution > 0.0) {
-        return Err(CaseError::InvalidOption(format!("resolution must be > 0, got {}", opts.resolution)));
+        return Err(CaseError::InvalidOption(format!(
+            "resolution must be > 0, got {}",
+            opts.resolution
+        )));
     }
     let mut scene = case.build(opts.resolution)?;
     opts.variant.apply(&mut scene.params);
     scene.params.closure = opts.closure;
     let end = opts.end_time.unwrap_or(scene.end_time);
     if !(end.is_finite() && end > 0.0) {
-        return Err(CaseError::InvalidOption(format!("end time must be > 0 s, got {end}")));
+        return Err(CaseError::InvalidOption(format!(
+            "end time must be > 0 s, got {end}"
+        )));
     }
     let mut probes = case.probes(&scene);
     probes.push(Box::new(Diagnostics::default()));
-    let mut stops: Vec<Real> = probes.iter().flat_map(|p| p.stop_times()).filter(|&t| t < end).collect();
+    let mut stops: Vec<Real> = probes
+        .iter()
+        .flat_map(|p| p.stop_times())
+        .filter(|&t| t < end)
+        .collect();
     stops.push(end);
     stops.sort_by(|a, b| a.total_cmp(b));
     let params = scene.params.clone();
@@ -181,5 +220,9 @@ pub fn run_case(
     if let Some(e) = &error {
         metrics.push(Metric::plain("failed_at_s", sim.t, "s", e));
     }
-    Ok(RunOutput { tables, metrics, error })
+    Ok(RunOutput {
+        tables,
+        metrics,
+        error,
+    })
 }

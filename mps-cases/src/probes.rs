@@ -22,7 +22,10 @@ impl ProbeTable {
     pub fn new(name: &str, columns: &[(&str, &str)]) -> Self {
         Self {
             name: name.into(),
-            columns: columns.iter().map(|(a, b)| (a.to_string(), b.to_string())).collect(),
+            columns: columns
+                .iter()
+                .map(|(a, b)| (a.to_string(), b.to_string()))
+                .collect(),
             rows: Vec::new(),
         }
     }
@@ -35,7 +38,10 @@ impl ProbeTable {
 
     /// CSV header: `t [s],p [Pa]`.
     pub fn header(&self) -> Vec<String> {
-        self.columns.iter().map(|(n, u)| format!("{n} [{u}]")).collect()
+        self.columns
+            .iter()
+            .map(|(n, u)| format!("{n} [{u}]"))
+            .collect()
     }
 }
 
@@ -85,7 +91,9 @@ impl Probe for WallPressure {
                 })
                 .unwrap_or(0)
         });
-        self.table.rows.push(vec![sim.t, p.pressure[i], p.pos[i].x, p.pos[i].y]);
+        self.table
+            .rows
+            .push(vec![sim.t, p.pressure[i], p.pos[i].x, p.pos[i].y]);
     }
     fn finish(self: Box<Self>) -> Vec<ProbeTable> {
         vec![self.table]
@@ -108,7 +116,15 @@ impl ColumnProfile {
             x,
             times,
             next: 0,
-            table: ProbeTable::new(name, &[("t", "s"), ("y", "m"), ("p", "Pa"), ("kind", "0=fluid,1=wall")]),
+            table: ProbeTable::new(
+                name,
+                &[
+                    ("t", "s"),
+                    ("y", "m"),
+                    ("p", "Pa"),
+                    ("kind", "0=fluid,1=wall"),
+                ],
+            ),
         }
     }
 }
@@ -124,7 +140,11 @@ impl Probe for ColumnProfile {
             let mut rows: Vec<Vec<Real>> = (0..p.len())
                 .filter(|&i| p.kind[i] != ParticleKind::Dummy && (p.pos[i].x - self.x).abs() < half)
                 .map(|i| {
-                    let k = if p.kind[i] == ParticleKind::Fluid { 0.0 } else { 1.0 };
+                    let k = if p.kind[i] == ParticleKind::Fluid {
+                        0.0
+                    } else {
+                        1.0
+                    };
                     vec![sim.t, p.pos[i].y, p.pressure[i], k]
                 })
                 .collect();

@@ -42,14 +42,26 @@ impl Case for StillWater {
     fn build(&self, resolution: Real) -> Result<Scene, CaseError> {
         let n = ((N_PAPER as Real) * resolution).round() as i64;
         if n < 4 {
-            return Err(CaseError::InvalidOption(format!("resolution {resolution} gives fewer than 4 particles across")));
+            return Err(CaseError::InvalidOption(format!(
+                "resolution {resolution} gives fewer than 4 particles across"
+            )));
         }
         let l0 = LENGTH / n as Real;
-        let mut params = SolverParams { l0, ..Default::default() };
+        let mut params = SolverParams {
+            l0,
+            ..Default::default()
+        };
         let layers = solid_layers(params.radii.laplacian.max(params.radii.number_density));
         let ny_wall = (1.5 * n as Real).round() as i64;
         let mut p = ParticleSet::new();
-        Tank { nx: n, ny_wall, layers, left_wall: true, right_wall: true }.build(l0, &mut p);
+        Tank {
+            nx: n,
+            ny_wall,
+            layers,
+            left_wall: true,
+            right_wall: true,
+        }
+        .build(l0, &mut p);
         fill_fluid(&mut p, l0, (0, n), (0, n), |_| true);
         let y_s = DEPTH - 0.5 * l0;
         hydrostatic_pressure(&mut p, params.rho, -params.gravity.y, |_| y_s);
@@ -57,13 +69,22 @@ impl Case for StillWater {
         params.domain_min = Vec2::new(-pad, -pad);
         params.domain_max = Vec2::new(LENGTH + pad, ny_wall as Real * l0 + pad);
         params.time.dt_max = 0.003;
-        Ok(Scene { particles: p, params, bodies: Vec::new(), end_time: 2.0 })
+        Ok(Scene {
+            particles: p,
+            params,
+            bodies: Vec::new(),
+            end_time: 2.0,
+        })
     }
     fn probes(&self, scene: &Scene) -> Vec<Box<dyn Probe>> {
         let l0 = scene.params.l0;
         vec![
             Box::new(WallPressure::new("bed_pressure", X_PROBE, -0.5 * l0)),
-            Box::new(ColumnProfile::new("pressure_profile", X_PROBE, vec![T_PROFILE])),
+            Box::new(ColumnProfile::new(
+                "pressure_profile",
+                X_PROBE,
+                vec![T_PROFILE],
+            )),
         ]
     }
     fn metrics(&self, params: &SolverParams, end_time: Real, tables: &[ProbeTable]) -> Vec<Metric> {
@@ -74,15 +95,30 @@ impl Case for StillWater {
         if let Some(bed) = tables.iter().find(|t| t.name == "bed_pressure") {
             let t = bed.column("t").unwrap_or_default();
             let p = bed.column("p").unwrap_or_default();
-            let window: Vec<Real> =
-                t.iter().zip(&p).filter(|(t, _)| **t >= T_AVERAGE.min(0.5 * end_time)).map(|(_, p)| *p).collect();
+            let window: Vec<Real> = t
+                .iter()
+                .zip(&p)
+                .filter(|(t, _)| **t >= T_AVERAGE.min(0.5 * end_time))
+                .map(|(_, p)| *p)
+                .collect();
             if !window.is_empty() {
                 let mean = window.iter().sum::<Real>() / window.len() as Real;
-                let var = window.iter().map(|v| (v - mean).powi(2)).sum::<Real>() / window.len() as Real;
+                let var =
+                    window.iter().map(|v| (v - mean).powi(2)).sum::<Real>() / window.len() as Real;
                 let m = Metric::against("bed_pressure_mean", mean, p_ref, "Pa", src);
-                out.push(Metric::plain("bed_pressure_mean_rel_error", m.rel_error.unwrap_or(Real::NAN), "1", src));
+                out.push(Metric::plain(
+                    "bed_pressure_mean_rel_error",
+                    m.rel_error.unwrap_or(Real::NAN),
+                    "1",
+                    src,
+                ));
                 out.push(m);
-                out.push(Metric::plain("bed_pressure_std_rel", var.sqrt() / p_ref, "1", src));
+                out.push(Metric::plain(
+                    "bed_pressure_std_rel",
+                    var.sqrt() / p_ref,
+                    "1",
+                    src,
+                ));
             }
         }
         if let Some(d) = tables.iter().find(|t| t.name == "diagnostics") {

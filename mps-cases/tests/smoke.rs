@@ -9,15 +9,36 @@ fn every_case_every_closure_runs_a_few_steps() {
     for case in all_cases() {
         for closure in ClosureSpec::all() {
             for variant in [OperatorVariant::Standard, OperatorVariant::HigherOrder] {
-                let opts = RunOptions { closure, variant, resolution: 0.5, end_time: Some(0.03) };
+                let opts = RunOptions {
+                    closure,
+                    variant,
+                    resolution: 0.5,
+                    end_time: Some(0.03),
+                };
                 let out = run_case(case.as_ref(), &opts, |_, _| {})
                     .unwrap_or_else(|e| panic!("{} {:?} {:?}: {e}", case.id(), closure, variant));
-                assert!(out.error.is_none(), "{} {closure:?} {variant:?}: {:?}", case.id(), out.error);
+                assert!(
+                    out.error.is_none(),
+                    "{} {closure:?} {variant:?}: {:?}",
+                    case.id(),
+                    out.error
+                );
                 for name in ["particles", "steps", "wall_time_s"] {
-                    assert!(out.metrics.iter().any(|m| m.metric == name), "{name} missing");
+                    assert!(
+                        out.metrics.iter().any(|m| m.metric == name),
+                        "{name} missing"
+                    );
                 }
-                let steps = out.metrics.iter().find(|m| m.metric == "steps").map(|m| m.value).unwrap_or(0.0);
-                assert!(steps >= 10.0, "0.03 s at dt <= 0.003 s takes at least 10 steps");
+                let steps = out
+                    .metrics
+                    .iter()
+                    .find(|m| m.metric == "steps")
+                    .map(|m| m.value)
+                    .unwrap_or(0.0);
+                assert!(
+                    steps >= 10.0,
+                    "0.03 s at dt <= 0.003 s takes at least 10 steps"
+                );
             }
         }
     }
@@ -27,9 +48,18 @@ fn every_case_every_closure_runs_a_few_steps() {
 fn bad_options_are_errors_not_panics() {
     let case = mps_cases::case_by_id("still-water").expect("case exists");
     for opts in [
-        RunOptions { resolution: -1.0, ..Default::default() },
-        RunOptions { resolution: f64::NAN, ..Default::default() },
-        RunOptions { end_time: Some(0.0), ..Default::default() },
+        RunOptions {
+            resolution: -1.0,
+            ..Default::default()
+        },
+        RunOptions {
+            resolution: f64::NAN,
+            ..Default::default()
+        },
+        RunOptions {
+            end_time: Some(0.0),
+            ..Default::default()
+        },
     ] {
         assert!(run_case(case.as_ref(), &opts, |_, _| {}).is_err());
     }

@@ -20,7 +20,11 @@ fn tank(n: i64) -> (ParticleSet, SolverParams) {
                     p.push(site(i, j), Vec2::zeros(), ParticleKind::Fluid);
                 }
             } else {
-                let k = if layer == 1 { ParticleKind::Wall } else { ParticleKind::Dummy };
+                let k = if layer == 1 {
+                    ParticleKind::Wall
+                } else {
+                    ParticleKind::Dummy
+                };
                 p.push(site(i, j), Vec2::zeros(), k);
             }
         }
@@ -28,7 +32,10 @@ fn tank(n: i64) -> (ParticleSet, SolverParams) {
     for i in 0..p.len() {
         p.pressure[i] = (1000.0 * 9.81 * (0.2 - 0.5 * l0 - p.pos[i].y)).max(0.0);
     }
-    let params = SolverParams { l0, ..Default::default() };
+    let params = SolverParams {
+        l0,
+        ..Default::default()
+    };
     (p, params)
 }
 

@@ -21,7 +21,12 @@ pub struct TimeControl {
 
 impl Default for TimeControl {
     fn default() -> Self {
-        Self { dt_max: 0.003, courant: 0.2, diffusion_number: 0.2, dt_min: 1e-7 }
+        Self {
+            dt_max: 0.003,
+            courant: 0.2,
+            diffusion_number: 0.2,
+            dt_min: 1e-7,
+        }
     }
 }
 

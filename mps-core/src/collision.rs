@@ -24,7 +24,10 @@ pub struct CollisionParams {
 
 impl Default for CollisionParams {
     fn default() -> Self {
-        Self { alpha: 0.5, restitution: 0.2 }
+        Self {
+            alpha: 0.5,
+            restitution: 0.2,
+        }
     }
 }
 
@@ -57,7 +60,11 @@ pub fn collide(
                         let nrm = nb.r_ij[k] / r;
                         let approach = (v[i] - v[j]).dot(&nrm);
                         if approach > 0.0 {
-                            let mass_ratio = if kind[j] == ParticleKind::Fluid { 0.5 } else { 1.0 };
+                            let mass_ratio = if kind[j] == ParticleKind::Fluid {
+                                0.5
+                            } else {
+                                1.0
+                            };
                             s -= nrm * ((1.0 + params.restitution) * mass_ratio * approach);
                             c += 1;
                         }
@@ -68,9 +75,12 @@ pub fn collide(
             c
         })
         .sum();
-    vel.par_iter_mut().zip(pos.par_iter_mut()).zip(dv.par_iter()).for_each(|((u, r), d)| {
-        *u += d;
-        *r += d * dt;
-    });
+    vel.par_iter_mut()
+        .zip(pos.par_iter_mut())
+        .zip(dv.par_iter())
+        .for_each(|((u, r), d)| {
+            *u += d;
+            *r += d * dt;
+        });
     counts
 }

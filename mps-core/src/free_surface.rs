@@ -8,7 +8,13 @@ use crate::particles::ParticleKind;
 use rayon::prelude::*;
 
 /// Writes the surface flag of every particle.
-pub fn flag_surface_into(kind: &[ParticleKind], n: &[Real], beta: Real, n0: Real, out: &mut [bool]) {
+pub fn flag_surface_into(
+    kind: &[ParticleKind],
+    n: &[Real],
+    beta: Real,
+    n0: Real,
+    out: &mut [bool],
+) {
     out.par_iter_mut().enumerate().for_each(|(i, s)| {
         *s = kind[i] != ParticleKind::Dummy && n[i] < beta * n0;
     });
@@ -18,7 +24,13 @@ pub fn flag_surface_into(kind: &[ParticleKind], n: &[Real], beta: Real, n0: Real
 /// than `ratio * N0` neighbours within the number-density radius. A compressed top row can
 /// reach `n >= beta n0` while it still misses a third of its neighbours; without this test
 /// such particles flicker between Dirichlet and unknown, which drives surface noise.
-pub fn flag_by_count(kind: &[ParticleKind], count: &[u32], ratio: Real, n0_count: usize, out: &mut [bool]) {
+pub fn flag_by_count(
+    kind: &[ParticleKind],
+    count: &[u32],
+    ratio: Real,
+    n0_count: usize,
+    out: &mut [bool],
+) {
     let lim = ratio * n0_count as Real;
     out.par_iter_mut().enumerate().for_each(|(i, s)| {
         if kind[i] != ParticleKind::Dummy && (count[i] as Real) < lim {
@@ -33,7 +45,12 @@ mod tests {
 
     #[test]
     fn threshold_and_dummies() {
-        let kind = [ParticleKind::Fluid, ParticleKind::Fluid, ParticleKind::Wall, ParticleKind::Dummy];
+        let kind = [
+            ParticleKind::Fluid,
+            ParticleKind::Fluid,
+            ParticleKind::Wall,
+            ParticleKind::Dummy,
+        ];
         let n = [0.969, 0.97, 0.5, 0.1];
         let mut s = [false; 4];
         flag_surface_into(&kind, &n, 0.97, 1.0, &mut s);

@@ -53,7 +53,10 @@ unsafe impl<T> Sync for SharedMut<T> {}
 
 impl CellGrid {
     fn build(&mut self, pos: &[Vec2], cell: Real) {
-        let (mut lo, mut hi) = (Vec2::repeat(Real::INFINITY), Vec2::repeat(Real::NEG_INFINITY));
+        let (mut lo, mut hi) = (
+            Vec2::repeat(Real::INFINITY),
+            Vec2::repeat(Real::NEG_INFINITY),
+        );
         for p in pos {
             lo = lo.inf(p);
             hi = hi.sup(p);
@@ -119,7 +122,11 @@ impl CellGrid {
 impl Neighbours {
     /// An empty list for effective radius `re_max` and Verlet skin `skin` (both m).
     pub fn new(re_max: Real, skin: Real) -> Self {
-        Self { re_max, skin, ..Default::default() }
+        Self {
+            re_max,
+            skin,
+            ..Default::default()
+        }
     }
 
     /// Number of particles the list was built for.
@@ -177,16 +184,19 @@ impl Neighbours {
         self.grid.build(pos, cutoff);
         let grid = &self.grid;
         // Pass 1: count neighbours of each particle (in parallel, order-independent).
-        self.offsets[1..].par_iter_mut().enumerate().for_each(|(i, c)| {
-            let pi = pos[i];
-            let mut k = 0u32;
-            grid.for_each_candidate(&pi, |j| {
-                if j as usize != i && (pos[j as usize] - pi).norm_squared() < cut2 {
-                    k += 1;
-                }
+        self.offsets[1..]
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, c)| {
+                let pi = pos[i];
+                let mut k = 0u32;
+                grid.for_each_candidate(&pi, |j| {
+                    if j as usize != i && (pos[j as usize] - pi).norm_squared() < cut2 {
+                        k += 1;
+                    }
+                });
+                *c = k;
             });
-            *c = k;
-        });
         for i in 0..n {
             self.offsets[i + 1] += self.offsets[i];
         }
@@ -261,7 +271,9 @@ mod tests {
     use super::*;
 
     fn lcg(state: &mut u64) -> Real {
-        *state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        *state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((*state >> 11) as Real) / ((1u64 << 53) as Real)
     }
 
@@ -280,8 +292,11 @@ mod tests {
     }
 
     fn within(nb: &Neighbours, i: usize, radius: Real) -> Vec<u32> {
-        let mut v: Vec<u32> =
-            nb.range(i).filter(|&k| nb.dist[k] < radius).map(|k| nb.j[k]).collect();
+        let mut v: Vec<u32> = nb
+            .range(i)
+            .filter(|&k| nb.dist[k] < radius)
+            .map(|k| nb.j[k])
+            .collect();
         v.sort_unstable();
         v
     }

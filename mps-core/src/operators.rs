@@ -297,7 +297,13 @@ mod tests {
         let (pos, c) = lattice(6, l0);
         let mut nb = Neighbours::new(re_f * l0, 0.0);
         nb.rebuild(&pos);
-        (pos, c, nb, LatticeSums::from_lattice::<Standard>(l0, re_f * l0), re_f * l0)
+        (
+            pos,
+            c,
+            nb,
+            LatticeSums::from_lattice::<Standard>(l0, re_f * l0),
+            re_f * l0,
+        )
     }
 
     /// Exactness on the lattice holds to rounding: 1e-9 relative is far above f64 round-off
@@ -321,12 +327,20 @@ mod tests {
             let phi: Vec<Real> = pos.iter().map(|p| 3.0 * p.x - 2.0 * p.y + 1.0).collect();
             let mut g = vec![Vec2::zeros(); pos.len()];
             scalar_gradient_into(&nb, &phi, re, s.n0, &mut g);
-            assert!((g[c] - Vec2::new(3.0, -2.0)).norm() < EXACT * 3.0, "re={re_f}: {:?}", g[c]);
+            assert!(
+                (g[c] - Vec2::new(3.0, -2.0)).norm() < EXACT * 3.0,
+                "re={re_f}: {:?}",
+                g[c]
+            );
             // The pressure-gradient forms agree on a linear field (P^ cancels by symmetry
             // for CMPS and the Eq. 6 form; the standard form subtracts a constant).
             let kind = vec![ParticleKind::Fluid; pos.len()];
             let phat = vec![0.0; pos.len()];
-            for form in [GradientForm::Standard, GradientForm::Cmps, GradientForm::PaperEq6] {
+            for form in [
+                GradientForm::Standard,
+                GradientForm::Cmps,
+                GradientForm::PaperEq6,
+            ] {
                 pressure_gradient_into(&nb, &kind, &phi, &phat, re, s.n0, form, &mut g);
                 assert!((g[c] - Vec2::new(3.0, -2.0)).norm() < 1e-8, "{form:?}");
             }
@@ -353,7 +367,11 @@ mod tests {
             (GradientForm::Cmps, 0.0),
         ] {
             pressure_gradient_into(&nb, &kind, &p, &phat, re, s.n0, form, &mut g);
-            assert!((g[c].y - expect).abs() < 1e-6 * 9810.0, "{form:?}: {}", g[c].y);
+            assert!(
+                (g[c].y - expect).abs() < 1e-6 * 9810.0,
+                "{form:?}: {}",
+                g[c].y
+            );
             assert!(g[c].x.abs() < 1e-6 * 9810.0);
         }
     }
@@ -373,7 +391,10 @@ mod tests {
     fn divergences_of_linear_field_are_exact() {
         for re_f in [2.1, 3.1, 4.0] {
             let (pos, c, nb, s, re) = setup(re_f);
-            let u: Vec<Vec2> = pos.iter().map(|p| Vec2::new(2.0 * p.x + p.y, 0.5 * p.y)).collect();
+            let u: Vec<Vec2> = pos
+                .iter()
+                .map(|p| Vec2::new(2.0 * p.x + p.y, 0.5 * p.y))
+                .collect();
             let mut d = vec![0.0; pos.len()];
             divergence_into(&nb, &u, re, s.n0, &mut d);
             assert!((d[c] - 2.5).abs() < EXACT * 2.5);
@@ -411,13 +432,18 @@ mod tests {
         let l0 = 1.0;
         let mut s = 5u64;
         let mut rnd = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((s >> 11) as Real) / ((1u64 << 53) as Real)
         };
         let mut pos = Vec::new();
         for iy in 0..12 {
             for ix in 0..12 {
-                pos.push(Vec2::new(ix as Real + 0.3 * rnd(), iy as Real + 0.3 * rnd()));
+                pos.push(Vec2::new(
+                    ix as Real + 0.3 * rnd(),
+                    iy as Real + 0.3 * rnd(),
+                ));
             }
         }
         let p: Vec<Real> = (0..pos.len()).map(|_| 100.0 * rnd()).collect();
@@ -431,8 +457,20 @@ mod tests {
         let total: Vec2 = g.iter().sum();
         let scale: Real = g.iter().map(|v| v.norm()).sum();
         assert!(total.norm() < 1e-12 * scale, "{total:?} vs {scale}");
-        pressure_gradient_into(&nb, &kind, &p, &phat, 2.1, 6.5, GradientForm::PaperEq6, &mut g);
+        pressure_gradient_into(
+            &nb,
+            &kind,
+            &p,
+            &phat,
+            2.1,
+            6.5,
+            GradientForm::PaperEq6,
+            &mut g,
+        );
         let total6: Vec2 = g.iter().sum();
-        assert!(total6.norm() > 1e-6 * scale, "the Eq. 6 form does not conserve momentum");
+        assert!(
+            total6.norm() > 1e-6 * scale,
+            "the Eq. 6 form does not conserve momentum"
+        );
     }
 }

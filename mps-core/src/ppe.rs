@@ -26,7 +26,9 @@
 
 use crate::error::MpsError;
 use crate::grid::Neighbours;
-use crate::linalg::{CsrMatrix, LinearSolveError, LinearSolver, LinearSolverKind, LinearSolverParams};
+use crate::linalg::{
+    CsrMatrix, LinearSolveError, LinearSolver, LinearSolverKind, LinearSolverParams,
+};
 use crate::math::{Real, Vec2, D};
 use crate::operators::{divergence_into, hs_divergence_into};
 use crate::particles::ParticleKind;
@@ -71,7 +73,10 @@ pub enum SourceTerm {
 
 impl Default for SourceTerm {
     fn default() -> Self {
-        SourceTerm::HigherOrder { gamma: 0.01, ecs: true }
+        SourceTerm::HigherOrder {
+            gamma: 0.01,
+            ecs: true,
+        }
     }
 }
 
@@ -216,9 +221,13 @@ impl PressureSolver {
         }
 
         let (coef, radial): (Real, fn(Real, Real) -> Real) = match params.laplacian {
-            LaplacianForm::Standard => (2.0 * D / (r.laplacian.n0 * r.laplacian.lambda), Standard::w),
+            LaplacianForm::Standard => {
+                (2.0 * D / (r.laplacian.n0 * r.laplacian.lambda), Standard::w)
+            }
             LaplacianForm::HigherOrder => (2.0 * D / r.laplacian.s_f, |d, re| re / (d * d * d)),
-            LaplacianForm::HigherOrderLiteral => (1.0 / r.laplacian.n0, |d, re| 3.0 * re / (d * d * d)),
+            LaplacianForm::HigherOrderLiteral => {
+                (1.0 / r.laplacian.n0, |d, re| 3.0 * re / (d * d * d))
+            }
         };
         let n0 = r.number_density.n0;
         let alpha_diag = params.compressibility / (dt * dt);
@@ -233,9 +242,12 @@ impl PressureSolver {
             self.row.clear();
             let mut diag = alpha_diag;
             let mut b = match params.source {
-                SourceTerm::NumberDensity { gamma } => gamma * (input.n_star[i] - n0) / (dt * dt * n0),
+                SourceTerm::NumberDensity { gamma } => {
+                    gamma * (input.n_star[i] - n0) / (dt * dt * n0)
+                }
                 SourceTerm::Mixed { gamma } => {
-                    -(1.0 - gamma) * self.div[i] / dt + gamma * (input.n_star[i] - n0) / (dt * dt * n0)
+                    -(1.0 - gamma) * self.div[i] / dt
+                        + gamma * (input.n_star[i] - n0) / (dt * dt * n0)
                 }
                 SourceTerm::HigherOrder { gamma, ecs } => {
                     let mut b = -self.div[i] / dt + gamma * (input.n_star[i] - n0) / (dt * dt * n0);
@@ -332,16 +344,25 @@ impl PressureSolver {
         let t1 = Instant::now();
         let nu = self.matrix.n;
         self.x.clear();
-        self.x.extend(self.particle_of.iter().map(|&p| pressure[p as usize]));
+        self.x
+            .extend(self.particle_of.iter().map(|&p| pressure[p as usize]));
         let step = input.step;
         let info = if nu > 0 {
             self.linear
                 .solve(&self.matrix, &self.rhs, &mut self.x, &params.solver)
                 .map_err(|e| match e {
-                    LinearSolveError::NoConvergence { iterations, rel_residual } => {
-                        MpsError::PpeNotConverged { step, iterations, residual: rel_residual }
-                    }
-                    other => MpsError::PpeFailed { step, reason: other.to_string() },
+                    LinearSolveError::NoConvergence {
+                        iterations,
+                        rel_residual,
+                    } => MpsError::PpeNotConverged {
+                        step,
+                        iterations,
+                        residual: rel_residual,
+                    },
+                    other => MpsError::PpeFailed {
+                        step,
+                        reason: other.to_string(),
+                    },
                 })?
         } else {
             Default::default()
@@ -385,7 +406,9 @@ mod tests {
         let l0 = 0.01;
         let mut s = 9u64;
         let mut rnd = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((s >> 11) as Real) / ((1u64 << 53) as Real) - 0.5
         };
         let (mut pos, mut kind) = (Vec::new(), Vec::new());
@@ -403,15 +426,29 @@ mod tests {
                 if !solid && j >= 10 {
                     continue;
                 }
-                let jit = if k == ParticleKind::Fluid { jitter } else { 0.0 };
-                pos.push(Vec2::new((i as Real + 0.5 + jit * rnd()) * l0, (j as Real + 0.5 + jit * rnd()) * l0));
+                let jit = if k == ParticleKind::Fluid {
+                    jitter
+                } else {
+                    0.0
+                };
+                pos.push(Vec2::new(
+                    (i as Real + 0.5 + jit * rnd()) * l0,
+                    (j as Real + 0.5 + jit * rnd()) * l0,
+                ));
                 kind.push(k);
             }
         }
-        (pos, kind, Reference::from_lattice::<Standard>(l0, &Radii::default()))
+        (
+            pos,
+            kind,
+            Reference::from_lattice::<Standard>(l0, &Radii::default()),
+        )
     }
 
-    fn solve_block(params: &PpeParams, vel_of: impl Fn(Vec2) -> Vec2) -> (PressureSolver, Vec<Real>, Vec<ParticleKind>) {
+    fn solve_block(
+        params: &PpeParams,
+        vel_of: impl Fn(Vec2) -> Vec2,
+    ) -> (PressureSolver, Vec<Real>, Vec<ParticleKind>) {
         let (pos, kind, r) = block(0.1);
         let mut nb = Neighbours::new(r.laplacian.re, 0.0);
         nb.rebuild(&pos);
@@ -420,8 +457,17 @@ mod tests {
         crate::operators::number_density_into(&nb, r.number_density.re, &mut n);
         let mut surface = vec![false; np];
         crate::free_surface::flag_surface_into(&kind, &n, 0.97, r.number_density.n0, &mut surface);
-        let vel: Vec<Vec2> =
-            pos.iter().zip(&kind).map(|(p, k)| if *k == ParticleKind::Fluid { vel_of(*p) } else { Vec2::zeros() }).collect();
+        let vel: Vec<Vec2> = pos
+            .iter()
+            .zip(&kind)
+            .map(|(p, k)| {
+                if *k == ParticleKind::Fluid {
+                    vel_of(*p)
+                } else {
+                    Vec2::zeros()
+                }
+            })
+            .collect();
         let accel = vec![Vec2::zeros(); np];
         let input = PpeInput {
             nb: &nb,
@@ -447,7 +493,10 @@ mod tests {
     #[test]
     fn matrix_is_symmetric_with_positive_diagonal() {
         for lap in [LaplacianForm::Standard, LaplacianForm::HigherOrder] {
-            let params = PpeParams { laplacian: lap, ..Default::default() };
+            let params = PpeParams {
+                laplacian: lap,
+                ..Default::default()
+            };
             let (s, _, _) = solve_block(&params, |_| Vec2::zeros());
             assert!(s.matrix.is_symmetric(1e-12));
             let mut d = vec![0.0; s.matrix.n];
@@ -460,7 +509,11 @@ mod tests {
     fn sparse_solution_equals_dense_solve() {
         for kind in [LinearSolverKind::Cholesky, LinearSolverKind::Ic0Cg] {
             let params = PpeParams {
-                solver: LinearSolverParams { kind, rel_tol: 1e-12, ..Default::default() },
+                solver: LinearSolverParams {
+                    kind,
+                    rel_tol: 1e-12,
+                    ..Default::default()
+                },
                 clip_negative: false,
                 ..Default::default()
             };
@@ -469,7 +522,10 @@ mod tests {
             let scale = dense.iter().map(|v| v.abs()).fold(0.0, Real::max);
             for (k, &ip) in s.particle_of.iter().enumerate() {
                 // 1e-9 relative: both are direct/converged solves of the same system.
-                assert!((p[ip as usize] - dense[k]).abs() <= 1e-9 * scale, "{kind:?} row {k}");
+                assert!(
+                    (p[ip as usize] - dense[k]).abs() <= 1e-9 * scale,
+                    "{kind:?} row {k}"
+                );
             }
         }
     }
@@ -480,9 +536,17 @@ mod tests {
         // corrected-sign PPE (guide F1) must give a pressure maximum (P > 0 inside).
         for source in [
             SourceTerm::Mixed { gamma: 0.01 },
-            SourceTerm::HigherOrder { gamma: 0.0, ecs: false },
+            SourceTerm::HigherOrder {
+                gamma: 0.0,
+                ecs: false,
+            },
         ] {
-            let params = PpeParams { source, dummy_hydrostatic: false, clip_negative: false, ..Default::default() };
+            let params = PpeParams {
+                source,
+                dummy_hydrostatic: false,
+                clip_negative: false,
+                ..Default::default()
+            };
             let (s, p, kind) = solve_block(&params, |r| -0.5 * (r - Vec2::new(0.05, 0.05)));
             let fluid_unknowns: Vec<Real> = s
                 .particle_of

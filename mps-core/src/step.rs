@@ -20,8 +20,8 @@ use crate::free_surface::{flag_by_count, flag_surface_into};
 use crate::grid::Neighbours;
 use crate::math::{Real, Vec2};
 use crate::operators::{
-    min_pressure_into, neighbour_count_into, number_density_into, pressure_gradient_into, strain_rate,
-    velocity_gradient_into, viscous_term_into, GradientForm,
+    min_pressure_into, neighbour_count_into, number_density_into, pressure_gradient_into,
+    strain_rate, velocity_gradient_into, viscous_term_into, GradientForm,
 };
 use crate::particles::{ParticleKind, ParticleSet};
 use crate::ppe::{LaplacianForm, PpeInfo, PpeInput, PpeParams, PressureSolver, SourceTerm};
@@ -145,7 +145,9 @@ impl SolverParams {
     /// Checks every parameter; the error names the field.
     pub fn validate(&self) -> Result<(), MpsError> {
         let bad = |f: &str, v: Real, want: &str| {
-            Err(MpsError::InvalidParams(format!("{f} = {v} is invalid: expected {want}")))
+            Err(MpsError::InvalidParams(format!(
+                "{f} = {v} is invalid: expected {want}"
+            )))
         };
         if !(self.l0.is_finite() && self.l0 > 0.0) {
             return bad("l0", self.l0, "a positive spacing in m");
@@ -278,7 +280,9 @@ impl Simulation {
         params.validate()?;
         particles.check_lengths();
         if particles.count(ParticleKind::Fluid) == 0 {
-            return Err(MpsError::InvalidParams("the case contains no fluid particle".into()));
+            return Err(MpsError::InvalidParams(
+                "the case contains no fluid particle".into(),
+            ));
         }
         let reference = Reference::from_lattice::<Standard>(params.l0, &params.radii);
         let re_max = params.radii.max(params.l0);
@@ -315,19 +319,36 @@ impl Simulation {
         let p = &self.particles;
         for i in 0..p.len() {
             if !(p.pos[i].x.is_finite() && p.pos[i].y.is_finite()) {
-                return Err(MpsError::NonFinite { step: self.steps, particle: i, field: "position" });
+                return Err(MpsError::NonFinite {
+                    step: self.steps,
+                    particle: i,
+                    field: "position",
+                });
             }
             if !(p.vel[i].x.is_finite() && p.vel[i].y.is_finite()) {
-                return Err(MpsError::NonFinite { step: self.steps, particle: i, field: "velocity" });
+                return Err(MpsError::NonFinite {
+                    step: self.steps,
+                    particle: i,
+                    field: "velocity",
+                });
             }
             if !p.pressure[i].is_finite() {
-                return Err(MpsError::NonFinite { step: self.steps, particle: i, field: "pressure" });
+                return Err(MpsError::NonFinite {
+                    step: self.steps,
+                    particle: i,
+                    field: "pressure",
+                });
             }
             if p.kind[i] == ParticleKind::Fluid {
                 let (lo, hi) = (self.params.domain_min, self.params.domain_max);
                 let r = p.pos[i];
                 if r.x < lo.x || r.y < lo.y || r.x > hi.x || r.y > hi.y {
-                    return Err(MpsError::ParticleEscaped { step: self.steps, particle: i, x: r.x, y: r.y });
+                    return Err(MpsError::ParticleEscaped {
+                        step: self.steps,
+                        particle: i,
+                        x: r.x,
+                        y: r.y,
+                    });
                 }
             }
         }
@@ -352,7 +373,13 @@ impl Simulation {
         for v in [&mut sc.n_start, &mut sc.strain, &mut sc.p_hat, &mut sc.tmp] {
             v.resize(np, 0.0);
         }
-        for v in [&mut sc.acc, &mut sc.accel_wall, &mut sc.vel_star, &mut sc.grad_p, &mut sc.dv] {
+        for v in [
+            &mut sc.acc,
+            &mut sc.accel_wall,
+            &mut sc.vel_star,
+            &mut sc.grad_p,
+            &mut sc.dv,
+        ] {
             v.resize(np, Vec2::zeros());
         }
         let mut times = StageTimes::default();
@@ -395,7 +422,14 @@ impl Simulation {
             }
         }
         let closure_info = {
-            let ParticleSet { pos, vel, kind, surface, nu_t, .. } = &mut self.particles;
+            let ParticleSet {
+                pos,
+                vel,
+                kind,
+                surface,
+                nu_t,
+                ..
+            } = &mut self.particles;
             let ctx = FlowContext {
                 pos,
                 vel,
@@ -441,7 +475,11 @@ impl Simulation {
             // Moving bodies are placed at t + dt.
             let t1 = self.t + dt;
             for b in &self.bodies {
-                let (s, v, a) = (b.motion.displacement(t1), b.motion.velocity(t1), b.motion.acceleration(t1));
+                let (s, v, a) = (
+                    b.motion.displacement(t1),
+                    b.motion.velocity(t1),
+                    b.motion.acceleration(t1),
+                );
                 for (&q, r0) in b.particles.iter().zip(&b.rest) {
                     p.pos[q as usize] = r0 + s;
                     p.vel[q as usize] = v;
@@ -567,7 +605,9 @@ impl Simulation {
 
         let max_speed = self.max_fluid_speed();
         let p = &self.particles;
-        let n_surface = (0..np).filter(|&i| p.kind[i] == ParticleKind::Fluid && p.surface[i]).count();
+        let n_surface = (0..np)
+            .filter(|&i| p.kind[i] == ParticleKind::Fluid && p.surface[i])
+            .count();
         self.last = StepReport {
             t: self.t,
             dt,

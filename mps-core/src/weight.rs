@@ -69,7 +69,13 @@ impl LatticeSums {
                 }
             }
         }
-        Self { re, count, n0, lambda: r2w / n0, s_f }
+        Self {
+            re,
+            count,
+            n0,
+            lambda: r2w / n0,
+            s_f,
+        }
     }
 }
 
@@ -86,7 +92,11 @@ pub struct Radii {
 
 impl Default for Radii {
     fn default() -> Self {
-        Self { number_density: 2.1, gradient: 2.1, laplacian: 3.1 }
+        Self {
+            number_density: 2.1,
+            gradient: 2.1,
+            laplacian: 3.1,
+        }
     }
 }
 
@@ -169,7 +179,11 @@ mod tests {
             let s = LatticeSums::from_lattice::<Standard>(1.0, re);
             assert_eq!(s.count, count, "re={re}");
             assert!((s.n0 - n0).abs() < 5e-5, "n0 re={re}: {}", s.n0);
-            assert!((s.lambda - lambda).abs() < 5e-5, "lambda re={re}: {}", s.lambda);
+            assert!(
+                (s.lambda - lambda).abs() < 5e-5,
+                "lambda re={re}: {}",
+                s.lambda
+            );
             assert!((s.s_f - s_f).abs() < 5e-3, "s_f re={re}: {}", s.s_f);
             assert!((s.s_f - (s.n0 + count as Real)).abs() < 1e-12);
         }

@@ -39,8 +39,10 @@ struct File {
 
 /// Reads and validates a tolerances file.
 pub fn load(path: &Path) -> Result<Vec<Tolerance>> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let f: File = toml::from_str(&text).with_context(|| format!("{}: invalid tolerances file", path.display()))?;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let f: File = toml::from_str(&text)
+        .with_context(|| format!("{}: invalid tolerances file", path.display()))?;
     for t in &f.tolerance {
         anyhow::ensure!(
             t.kind == "abs" || t.kind == "max",
@@ -49,8 +51,18 @@ pub fn load(path: &Path) -> Result<Vec<Tolerance>> {
             t.metric,
             t.kind
         );
-        anyhow::ensure!(t.bound.is_finite(), "{}: bound of {} is not finite", path.display(), t.metric);
-        anyhow::ensure!(!t.why.trim().is_empty(), "{}: tolerance for {} has no justification", path.display(), t.metric);
+        anyhow::ensure!(
+            t.bound.is_finite(),
+            "{}: bound of {} is not finite",
+            path.display(),
+            t.metric
+        );
+        anyhow::ensure!(
+            !t.why.trim().is_empty(),
+            "{}: tolerance for {} has no justification",
+            path.display(),
+            t.metric
+        );
     }
     Ok(f.tolerance)
 }
@@ -102,7 +114,8 @@ mod tests {
 
     #[test]
     fn shipped_tolerances_parse() {
-        let t = load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("tolerances.toml")).expect("valid file");
+        let t = load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("tolerances.toml"))
+            .expect("valid file");
         assert!(t.len() >= 3);
     }
 

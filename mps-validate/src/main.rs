@@ -20,7 +20,11 @@ use output::{metrics_csv, probe_csv, write_atomic, MetricRow};
 use std::path::PathBuf;
 
 #[derive(Parser)]
-#[command(name = "mps-validate", version, about = "Validation harness of the mps-* MPS solver")]
+#[command(
+    name = "mps-validate",
+    version,
+    about = "Validation harness of the mps-* MPS solver"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -73,7 +77,9 @@ pub fn parse_resolution(s: &str) -> Result<(f64, String)> {
     if s == "paper" || s == "1" {
         return Ok((1.0, "paper".into()));
     }
-    let f: f64 = s.parse().with_context(|| format!("--resolution: expected 'paper' or a positive number, got '{s}'"))?;
+    let f: f64 = s.parse().with_context(|| {
+        format!("--resolution: expected 'paper' or a positive number, got '{s}'")
+    })?;
     if !(f.is_finite() && f > 0.0) {
         bail!("--resolution: expected a positive factor, got {s}");
     }
@@ -90,7 +96,14 @@ fn main() {
 fn real_main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run { case, closure, variant, resolution, end_time, out } => {
+        Command::Run {
+            case,
+            closure,
+            variant,
+            resolution,
+            end_time,
+            out,
+        } => {
             let case = case_by_id(&case)?;
             let closure = ClosureSpec::from_slug(&closure)?;
             let variant = OperatorVariant::from_slug(&variant)?;
@@ -100,8 +113,18 @@ fn real_main() -> Result<()> {
                     bail!("--end-time: expected a positive time in seconds, got {t}");
                 }
             }
-            let opts = RunOptions { closure, variant, resolution: res, end_time };
-            let bar = report::run_bar(&format!("{} {} {}", case.id(), closure.slug(), variant.slug()));
+            let opts = RunOptions {
+                closure,
+                variant,
+                resolution: res,
+                end_time,
+            };
+            let bar = report::run_bar(&format!(
+                "{} {} {}",
+                case.id(),
+                closure.slug(),
+                variant.slug()
+            ));
             let outp = run_case(case.as_ref(), &opts, |t, end| report::tick(&bar, t, end))
                 .with_context(|| format!("running {}", case.id()))?;
             bar.finish();
@@ -121,10 +144,16 @@ fn real_main() -> Result<()> {
                 .collect();
             write_atomic(&out.join("metrics.csv"), &metrics_csv(&rows)?)?;
             for t in &outp.tables {
-                write_atomic(&out.join("probes").join(format!("{}.csv", t.name)), &probe_csv(t)?)?;
+                write_atomic(
+                    &out.join("probes").join(format!("{}.csv", t.name)),
+                    &probe_csv(t)?,
+                )?;
             }
             for r in &rows {
-                println!("{:<32} {:>14.6e} {}", r.metric.metric, r.metric.value, r.metric.unit);
+                println!(
+                    "{:<32} {:>14.6e} {}",
+                    r.metric.metric, r.metric.value, r.metric.unit
+                );
             }
             println!("wrote {}", out.join("metrics.csv").display());
             match outp.error {
@@ -132,9 +161,19 @@ fn real_main() -> Result<()> {
                 None => Ok(()),
             }
         }
-        Command::Report { out, resolution, end_time, check, tolerances } => {
+        Command::Report {
+            out,
+            resolution,
+            end_time,
+            check,
+            tolerances,
+        } => {
             let (res, label) = parse_resolution(&resolution)?;
-            let tols = if check { Some(check::load(&tolerances)?) } else { None };
+            let tols = if check {
+                Some(check::load(&tolerances)?)
+            } else {
+                None
+            };
             report::report(&out, res, &label, end_time)?;
             if let Some(tols) = tols {
                 let rows = output::read_metrics_csv(&out.join("metrics.csv"))?;

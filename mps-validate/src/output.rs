@@ -10,8 +10,18 @@ use std::fs;
 use std::path::Path;
 
 /// The columns of `metrics.csv`, in order. Public API: extend, never rename.
-pub const METRICS_HEADER: [&str; 10] =
-    ["case", "closure", "variant", "resolution", "metric", "value", "reference", "rel_error", "unit", "source"];
+pub const METRICS_HEADER: [&str; 10] = [
+    "case",
+    "closure",
+    "variant",
+    "resolution",
+    "metric",
+    "value",
+    "reference",
+    "rel_error",
+    "unit",
+    "source",
+];
 
 /// One row of `metrics.csv`.
 #[derive(Clone, Debug, PartialEq)]
@@ -70,9 +80,15 @@ pub fn metrics_csv(rows: &[MetricRow]) -> Result<Vec<u8>> {
 
 /// Parses `metrics.csv` back into rows.
 pub fn read_metrics_csv(path: &Path) -> Result<Vec<MetricRow>> {
-    let mut rd = csv::Reader::from_path(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut rd =
+        csv::Reader::from_path(path).with_context(|| format!("reading {}", path.display()))?;
     let header: Vec<String> = rd.headers()?.iter().map(String::from).collect();
-    anyhow::ensure!(header == METRICS_HEADER, "{}: unexpected header {:?}", path.display(), header);
+    anyhow::ensure!(
+        header == METRICS_HEADER,
+        "{}: unexpected header {:?}",
+        path.display(),
+        header
+    );
     let mut out = Vec::new();
     for rec in rd.records() {
         let rec = rec?;
@@ -81,7 +97,9 @@ pub fn read_metrics_csv(path: &Path) -> Result<Vec<MetricRow>> {
             if s.is_empty() {
                 Ok(None)
             } else {
-                Ok(Some(s.parse::<f64>().with_context(|| format!("{}: bad number '{s}'", path.display()))?))
+                Ok(Some(s.parse::<f64>().with_context(|| {
+                    format!("{}: bad number '{s}'", path.display())
+                })?))
             }
         };
         out.push(MetricRow {

@@ -21,15 +21,33 @@ pub struct Series {
 impl Series {
     /// A solid line.
     pub fn line(label: &str, color: RGBColor, points: Vec<(f64, f64)>) -> Self {
-        Self { label: label.into(), color, points, markers: false, dashed: false }
+        Self {
+            label: label.into(),
+            color,
+            points,
+            markers: false,
+            dashed: false,
+        }
     }
     /// Markers only.
     pub fn markers(label: &str, color: RGBColor, points: Vec<(f64, f64)>) -> Self {
-        Self { label: label.into(), color, points, markers: true, dashed: false }
+        Self {
+            label: label.into(),
+            color,
+            points,
+            markers: true,
+            dashed: false,
+        }
     }
     /// A dashed reference line.
     pub fn reference(label: &str, points: Vec<(f64, f64)>) -> Self {
-        Self { label: label.into(), color: BLACK, points, markers: false, dashed: true }
+        Self {
+            label: label.into(),
+            color: BLACK,
+            points,
+            markers: false,
+            dashed: true,
+        }
     }
 }
 
@@ -47,8 +65,16 @@ pub fn closure_color(name: &str) -> RGBColor {
 }
 
 fn bounds(series: &[Series]) -> Option<((f64, f64), (f64, f64))> {
-    let pts = series.iter().flat_map(|s| s.points.iter()).filter(|p| p.0.is_finite() && p.1.is_finite());
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    let pts = series
+        .iter()
+        .flat_map(|s| s.points.iter())
+        .filter(|p| p.0.is_finite() && p.1.is_finite());
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
     for &(x, y) in pts {
         x0 = x0.min(x);
         x1 = x1.max(x);
@@ -59,18 +85,29 @@ fn bounds(series: &[Series]) -> Option<((f64, f64), (f64, f64))> {
         return None;
     }
     let pad = |a: f64, b: f64| {
-        let d = if b > a { 0.05 * (b - a) } else { 0.5 * a.abs().max(1.0) };
+        let d = if b > a {
+            0.05 * (b - a)
+        } else {
+            0.5 * a.abs().max(1.0)
+        };
         (a - d, b + d)
     };
     Some((pad(x0, x1), pad(y0, y1)))
 }
 
 /// Draws an x-y plot to `path` (SVG). Axis labels must carry units.
-pub fn xy_plot(path: &Path, title: &str, x_label: &str, y_label: &str, series: &[Series]) -> Result<()> {
+pub fn xy_plot(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+) -> Result<()> {
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir)?;
     }
-    let ((x0, x1), (y0, y1)) = bounds(series).ok_or_else(|| anyhow!("no finite data for {title}"))?;
+    let ((x0, x1), (y0, y1)) =
+        bounds(series).ok_or_else(|| anyhow!("no finite data for {title}"))?;
     let tmp = path.with_extension("svg.tmp");
     {
         let root = SVGBackend::new(&tmp, (800, 520)).into_drawing_area();
@@ -99,16 +136,25 @@ pub fn xy_plot(path: &Path, title: &str, x_label: &str, y_label: &str, series: &
                     .legend(move |(x, y)| Circle::new((x + 10, y), 3, c.filled()));
             } else if s.dashed {
                 chart
-                    .draw_series(DashedLineSeries::new(s.points.iter().copied(), 6, 4, c.stroke_width(2)))
+                    .draw_series(DashedLineSeries::new(
+                        s.points.iter().copied(),
+                        6,
+                        4,
+                        c.stroke_width(2),
+                    ))
                     .map_err(|e| anyhow!("{e}"))?
                     .label(s.label.clone())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                    });
             } else {
                 chart
                     .draw_series(LineSeries::new(s.points.iter().copied(), c.stroke_width(2)))
                     .map_err(|e| anyhow!("{e}"))?
                     .label(s.label.clone())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                    });
             }
         }
         chart

@@ -41,7 +41,13 @@ struct RunKey {
 
 impl RunKey {
     fn dir_name(&self, res: &str) -> String {
-        format!("{}__{}__{}__{}", self.case, self.closure.slug(), self.variant.slug(), res)
+        format!(
+            "{}__{}__{}__{}",
+            self.case,
+            self.closure.slug(),
+            self.variant.slug(),
+            res
+        )
     }
 }
 
@@ -50,23 +56,46 @@ pub fn report(out: &Path, res: f64, res_label: &str, end_time: Option<f64>) -> R
     let started = Instant::now();
     let mut keys = Vec::new();
     for variant in [OperatorVariant::Standard, OperatorVariant::HigherOrder] {
-        keys.push(RunKey { case: "still-water", closure: ClosureSpec::None, variant });
+        keys.push(RunKey {
+            case: "still-water",
+            closure: ClosureSpec::None,
+            variant,
+        });
     }
-    for closure in ClosureSpec::all().into_iter().filter(|c| *c != ClosureSpec::None) {
-        keys.push(RunKey { case: "still-water", closure, variant: OperatorVariant::HigherOrder });
+    for closure in ClosureSpec::all()
+        .into_iter()
+        .filter(|c| *c != ClosureSpec::None)
+    {
+        keys.push(RunKey {
+            case: "still-water",
+            closure,
+            variant: OperatorVariant::HigherOrder,
+        });
     }
     let mp = MultiProgress::new();
     let total = mp.add(ProgressBar::new(keys.len() as u64));
     total.set_style(
-        ProgressStyle::with_template("overall {pos}/{len} runs [{bar:30}] elapsed {elapsed} ETA {eta}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        ProgressStyle::with_template(
+            "overall {pos}/{len} runs [{bar:30}] elapsed {elapsed} ETA {eta}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let results: Vec<Result<(RunKey, RunOutput)>> = keys
         .par_iter()
         .map(|k| {
             let case = case_by_id(k.case)?;
-            let bar = mp.add(run_bar(&format!("{} {} {}", k.case, k.closure.slug(), k.variant.slug())));
-            let opts = RunOptions { closure: k.closure, variant: k.variant, resolution: res, end_time };
+            let bar = mp.add(run_bar(&format!(
+                "{} {} {}",
+                k.case,
+                k.closure.slug(),
+                k.variant.slug()
+            )));
+            let opts = RunOptions {
+                closure: k.closure,
+                variant: k.variant,
+                resolution: res,
+                end_time,
+            };
             let o = run_case(case.as_ref(), &opts, |t, e| tick(&bar, t, e))
                 .with_context(|| format!("run {}", k.dir_name(res_label)))?;
             bar.finish();
@@ -86,7 +115,10 @@ pub fn report(out: &Path, res: f64, res_label: &str, end_time: Option<f64>) -> R
         }
         let dir = out.join("runs").join(k.dir_name(res_label));
         for t in &o.tables {
-            write_atomic(&dir.join("probes").join(format!("{}.csv", t.name)), &probe_csv(t)?)?;
+            write_atomic(
+                &dir.join("probes").join(format!("{}.csv", t.name)),
+                &probe_csv(t)?,
+            )?;
         }
         for m in &o.metrics {
             rows.push(MetricRow {
@@ -101,7 +133,10 @@ pub fn report(out: &Path, res: f64, res_label: &str, end_time: Option<f64>) -> R
     write_atomic(&out.join("metrics.csv"), &metrics_csv(&rows)?)?;
     still_water_figures(out, &runs)?;
     let elapsed = started.elapsed().as_secs_f64();
-    write_atomic(&out.join("index.md"), index_md(&rows, elapsed, res_label).as_bytes())?;
+    write_atomic(
+        &out.join("index.md"),
+        index_md(&rows, elapsed, res_label).as_bytes(),
+    )?;
     println!("report written to {} in {:.1} s", out.display(), elapsed);
     Ok(())
 }
@@ -116,21 +151,49 @@ fn still_water_figures(out: &Path, runs: &[(RunKey, RunOutput)]) -> Result<()> {
     let mut fig2 = Vec::new();
     let mut fig3 = Vec::new();
     let mut t_end: f64 = 0.0;
-    for (k, o) in runs.iter().filter(|(k, _)| k.case == "still-water" && k.closure == ClosureSpec::None) {
+    for (k, o) in runs
+        .iter()
+        .filter(|(k, _)| k.case == "still-water" && k.closure == ClosureSpec::None)
+    {
         let label = k.variant.slug();
         if let Some(t) = table(o, "bed_pressure") {
             let pts: Vec<(f64, f64)> = t.rows.iter().map(|r| (r[0], r[1])).collect();
             t_end = t_end.max(pts.last().map(|p| p.0).unwrap_or(0.0));
-            fig2.push(Series::line(&format!("MPS {label}"), closure_color(label), pts));
+            fig2.push(Series::line(
+                &format!("MPS {label}"),
+                closure_color(label),
+                pts,
+            ));
         }
         if let Some(t) = table(o, "pressure_profile") {
-            let pts: Vec<(f64, f64)> = t.rows.iter().filter(|r| r[3] == 0.0).map(|r| (r[2], r[1])).collect();
-            fig3.push(Series::markers(&format!("MPS {label}, t = {T_PROFILE} s"), closure_color(label), pts));
+            let pts: Vec<(f64, f64)> = t
+                .rows
+                .iter()
+                .filter(|r| r[3] == 0.0)
+                .map(|r| (r[2], r[1]))
+                .collect();
+            fig3.push(Series::markers(
+                &format!("MPS {label}, t = {T_PROFILE} s"),
+                closure_color(label),
+                pts,
+            ));
         }
     }
-    fig2.push(Series::reference("hydrostatic rho g h", vec![(0.0, rho_g * DEPTH), (t_end, rho_g * DEPTH)]));
-    xy_plot(&out.join("fig2_bed_pressure.svg"), "Fig. 2: bed pressure at x = 0.1 m", "t [s]", "p [Pa]", &fig2)?;
-    fig3.push(Series::reference("hydrostatic rho g (y_s - y)", vec![(rho_g * DEPTH, -0.0), (0.0, DEPTH)]));
+    fig2.push(Series::reference(
+        "hydrostatic rho g h",
+        vec![(0.0, rho_g * DEPTH), (t_end, rho_g * DEPTH)],
+    ));
+    xy_plot(
+        &out.join("fig2_bed_pressure.svg"),
+        "Fig. 2: bed pressure at x = 0.1 m",
+        "t [s]",
+        "p [Pa]",
+        &fig2,
+    )?;
+    fig3.push(Series::reference(
+        "hydrostatic rho g (y_s - y)",
+        vec![(rho_g * DEPTH, -0.0), (0.0, DEPTH)],
+    ));
     xy_plot(
         &out.join("fig3_pressure_profile.svg"),
         "Fig. 3: pressure along x = 0.1 m",
@@ -146,16 +209,28 @@ fn index_md(rows: &[MetricRow], elapsed: f64, res: &str) -> String {
     let _ = writeln!(s, "# MPS validation report\n");
     let _ = writeln!(s, "Resolution: `{res}`. Generated by `cargo run --release -p mps-validate -- report` in {elapsed:.1} s.\n");
     let _ = writeln!(s, "## Still-water tank (paper section 5.1)\n");
-    let _ = writeln!(s, "| closure | variant | metric | value | reference | rel. error | unit |");
+    let _ = writeln!(
+        s,
+        "| closure | variant | metric | value | reference | rel. error | unit |"
+    );
     let _ = writeln!(s, "|---|---|---|---|---|---|---|");
     for r in rows.iter().filter(|r| r.case == "still-water") {
         let f = |v: Option<f64>| v.map(|x| format!("{x:.4e}")).unwrap_or_else(|| "".into());
         let _ = writeln!(
             s,
             "| {} | {} | {} | {:.4e} | {} | {} | {} |",
-            r.closure, r.variant, r.metric.metric, r.metric.value, f(r.metric.reference), f(r.metric.rel_error), r.metric.unit
+            r.closure,
+            r.variant,
+            r.metric.metric,
+            r.metric.value,
+            f(r.metric.reference),
+            f(r.metric.rel_error),
+            r.metric.unit
         );
     }
-    let _ = writeln!(s, "\n![Fig. 2](fig2_bed_pressure.svg)\n\n![Fig. 3](fig3_pressure_profile.svg)\n");
+    let _ = writeln!(
+        s,
+        "\n![Fig. 2](fig2_bed_pressure.svg)\n\n![Fig. 3](fig3_pressure_profile.svg)\n"
+    );
     s
 }

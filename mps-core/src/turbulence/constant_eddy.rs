@@ -16,7 +16,11 @@ impl TurbulenceClosure for ConstantEddy {
     fn name(&self) -> &'static str {
         "constant"
     }
-    fn eddy_viscosity(&mut self, ctx: &FlowContext, nu_t: &mut [Real]) -> Result<ClosureInfo, MpsError> {
+    fn eddy_viscosity(
+        &mut self,
+        ctx: &FlowContext,
+        nu_t: &mut [Real],
+    ) -> Result<ClosureInfo, MpsError> {
         let v = self.nu_t.min(ctx.nu_t_max);
         let mut capped = 0;
         for (i, out) in nu_t.iter_mut().enumerate() {
@@ -29,6 +33,9 @@ impl TurbulenceClosure for ConstantEddy {
                 0.0
             };
         }
-        Ok(ClosureInfo { max_nu_t: v, capped })
+        Ok(ClosureInfo {
+            max_nu_t: v,
+            capped,
+        })
     }
 }

@@ -76,7 +76,11 @@ pub trait TurbulenceClosure: Send {
         false
     }
     /// Writes `nu_t` of every particle (0 for solids).
-    fn eddy_viscosity(&mut self, ctx: &FlowContext, nu_t: &mut [Real]) -> Result<ClosureInfo, MpsError>;
+    fn eddy_viscosity(
+        &mut self,
+        ctx: &FlowContext,
+        nu_t: &mut [Real],
+    ) -> Result<ClosureInfo, MpsError>;
     /// Advances transported quantities by `dt` (no-op for algebraic closures).
     fn advance(&mut self, _ctx: &FlowContext, _dt: Real) -> Result<(), MpsError> {
         Ok(())
@@ -149,7 +153,10 @@ impl ClosureSpec {
             "constant" => Ok(ClosureSpec::ConstantEddy { nu_t: 0.002 }),
             "mixing-length" => {
                 let d = MixingLength::default();
-                Ok(ClosureSpec::MixingLength { kappa: d.kappa, shear_velocity: d.shear_velocity })
+                Ok(ClosureSpec::MixingLength {
+                    kappa: d.kappa,
+                    shear_velocity: d.shear_velocity,
+                })
             }
             "k-epsilon" => {
                 let d = KEpsilon::default();
@@ -173,7 +180,10 @@ impl ClosureSpec {
 
     /// Every implemented family with its default constants (what the harness iterates).
     pub fn all() -> Vec<Self> {
-        Self::NAMES.iter().filter_map(|n| Self::from_slug(n).ok()).collect()
+        Self::NAMES
+            .iter()
+            .filter_map(|n| Self::from_slug(n).ok())
+            .collect()
     }
 
     /// Builds the closure for `n` particles: the only match on the family.
@@ -181,11 +191,24 @@ impl ClosureSpec {
         match *self {
             ClosureSpec::None => Box::new(NoClosure),
             ClosureSpec::ConstantEddy { nu_t } => Box::new(ConstantEddy { nu_t }),
-            ClosureSpec::MixingLength { kappa, shear_velocity } => {
-                Box::new(MixingLength { kappa, shear_velocity, ..MixingLength::default() })
-            }
-            ClosureSpec::KEpsilon { c_mu, sigma_k, sigma_eps, c1, c2, k0, nu_t0, limiter } => {
-                let mut ke = KEpsilon { c_mu, sigma_k, sigma_eps, c1, c2, k0, nu_t0, limiter, ..KEpsilon::default() };
+            ClosureSpec::MixingLength {
+                kappa,
+                shear_velocity,
+            } => Box::new(MixingLength::new(kappa, shear_velocity)),
+            ClosureSpec::KEpsilon {
+                c_mu,
+                sigma_k,
+                sigma_eps,
+                c1,
+                c2,
+                k0,
+                nu_t0,
+                limiter,
+            } => {
+                let mut ke = KEpsilon::default();
+                (ke.c_mu, ke.sigma_k, ke.sigma_eps, ke.c1, ke.c2) =
+                    (c_mu, sigma_k, sigma_eps, c1, c2);
+                (ke.k0, ke.nu_t0, ke.limiter) = (k0, nu_t0, limiter);
                 ke.reset(n);
                 Box::new(ke)
             }
@@ -200,12 +223,26 @@ impl ClosureSpec {
                 if nu_t.is_finite() && nu_t >= 0.0 {
                     Ok(())
                 } else {
-                    Err(MpsError::InvalidParams(format!("constant eddy viscosity must be >= 0, got {nu_t}")))
+                    Err(MpsError::InvalidParams(format!(
+                        "constant eddy viscosity must be >= 0, got {nu_t}"
+                    )))
                 }
             }
             // The shear-velocity choice is an enum: nothing to check beyond kappa.
-            ClosureSpec::MixingLength { kappa, shear_velocity: _ } => positive("mixing-length", &[("kappa", kappa)]),
-            ClosureSpec::KEpsilon { c_mu, sigma_k, sigma_eps, c1, c2, k0, nu_t0, limiter: _ } => positive(
+            ClosureSpec::MixingLength {
+                kappa,
+                shear_velocity: _,
+            } => positive("mixing-length", &[("kappa", kappa)]),
+            ClosureSpec::KEpsilon {
+                c_mu,
+                sigma_k,
+                sigma_eps,
+                c1,
+                c2,
+                k0,
+                nu_t0,
+                limiter: _,
+            } => positive(
                 "k-epsilon",
                 &[
                     ("c_mu", c_mu),

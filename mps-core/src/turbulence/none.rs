@@ -12,7 +12,11 @@ impl TurbulenceClosure for NoClosure {
     fn name(&self) -> &'static str {
         "none"
     }
-    fn eddy_viscosity(&mut self, _ctx: &FlowContext, nu_t: &mut [Real]) -> Result<ClosureInfo, MpsError> {
+    fn eddy_viscosity(
+        &mut self,
+        _ctx: &FlowContext,
+        nu_t: &mut [Real],
+    ) -> Result<ClosureInfo, MpsError> {
         nu_t.fill(0.0);
         Ok(ClosureInfo::default())
     }
