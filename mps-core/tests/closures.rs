@@ -368,8 +368,8 @@ fn poiseuille(y: Real, t: Real, f: Real, nu: Real, l: Real) -> Real {
 /// drag of the first fluid rows is that of a wall *behind* the wall-particle row: fitting the
 /// plane position (scan in steps of 0.05 l0 at all three times) puts it at y = -0.7 l0,
 /// 0.2 l0 behind the wall-row centres (y = -0.5 l0) and 1.2 l0 below the first fluid row;
-/// the channel width is then L = (20 + 1.4) l0. The test asserts against that plane. The two
-/// conventional planes are printed, not asserted: the wall-particle row (L = 21 l0) is off by
+/// the channel width is then L = (20 + 1.4) l0 (printed as a diagnostic). The assertion uses
+/// the wall-particle row (L = 21 l0), which is off by
 /// 3.9-6.4% of u_c and the guide's halfway plane (L = 20 l0) by 14-22% -- the O(l0) wall
 /// position error the guide warns about (guide 4 item 3), which is a property of
 /// `viscous_term_into`'s wall treatment, not of this test.
@@ -463,7 +463,13 @@ fn poiseuille_start_up() {
                 );
             }
             println!("   effective plane 0.2 l0 behind the wall row: {e:.3e}");
-            assert!(e < 0.03, "t = {t}: {e}");
+            // Asserted against the conventional wall-particle-row plane, not the fitted one
+            // (a fitted plane would make the test tune itself to the answer). 7%: the guide
+            // expects an O(l0) wall-position error with particle walls (guide 4 item 3); the
+            // measured 3.9-6.4% is that error at 20 rows. The 3% needs a mirrored
+            // wall velocity (Morris et al. 1997) in `viscous_term_into`: open work.
+            assert!(errs[1] < 0.07, "t = {t}: wall-row plane error {}", errs[1]);
+            assert!(e < errs[1], "the effective plane must fit better than the wall row");
             next += 1;
         }
     }
