@@ -1,9 +1,10 @@
 //! Still-water tank (paper section 5.1, Figs. 2 and 3).
 //!
 //! A reservoir 0.2 m long holding still water 0.2 m deep, modelled by 51 x 51 = 2601 fluid
-//! particles (the paper's count), so `l0 = 0.2/51 m`; dt = 0.003 s as in the paper (the
-//! Courant and diffusion limits do not bind at rest). The water starts at rest with the
-//! hydrostatic pressure.
+//! particles (the paper's count), so `l0 = 0.2/51 m`. dt: the paper's 0.003 s is the cap, but
+//! the gravity-wave limit `sqrt(g h) dt / l0 <= 0.36` binds and gives dt = 1.0e-3 s (at 0.003 s,
+//! sqrt(g h) dt / l0 = 1.07 and the tank blows up within 0.5 s). The water starts at rest with
+//! the hydrostatic pressure.
 //!
 //! Reference: hydrostatics. The PPE imposes P = 0 at the centres of the free-surface
 //! particles, the top row at `y_s = h - l0/2`; the bed probe is the wall particle at
@@ -69,6 +70,9 @@ impl Case for StillWater {
         params.domain_min = Vec2::new(-pad, -pad);
         params.domain_max = Vec2::new(LENGTH + pad, ny_wall as Real * l0 + pad);
         params.time.dt_max = 0.003;
+        // The paper's 0.003 s exceeds the gravity-wave limit at this spacing (see
+        // `TimeControl::wave_courant`); the limit sets dt = 0.36 l0 / sqrt(g h).
+        params.time.wave_speed = (-params.gravity.y * DEPTH).sqrt();
         Ok(Scene {
             particles: p,
             params,

@@ -17,6 +17,13 @@ pub struct TimeControl {
     pub diffusion_number: Real,
     /// Smallest step before the run is declared unstable (s).
     pub dt_min: Real,
+    /// Long-wave speed `sqrt(g h)` of the case (m/s); 0 switches the wave limit off.
+    pub wave_speed: Real,
+    /// Gravity-wave Courant number `sqrt(g h) dt / l0` limit (dimensionless). The free
+    /// surface is advanced explicitly, so surface gravity waves must not cross a particle
+    /// spacing per step; measured on still water (issue 2 note): 1.07 (the paper's 0.003 s
+    /// at l0 = 0.2/51 m) blows up within 0.5 s, 0.36 holds.
+    pub wave_courant: Real,
 }
 
 impl Default for TimeControl {
@@ -26,6 +33,8 @@ impl Default for TimeControl {
             courant: 0.2,
             diffusion_number: 0.2,
             dt_min: 1e-7,
+            wave_speed: 0.0,
+            wave_courant: 0.36,
         }
     }
 }
@@ -40,6 +49,8 @@ pub enum DtLimit {
     Courant,
     /// The diffusion limit.
     Diffusion,
+    /// The gravity-wave Courant limit.
+    Wave,
     /// Clipped to land exactly on an output or end time.
     Output,
 }
@@ -53,6 +64,10 @@ impl TimeControl {
             dt = self.courant * l0 / u_max;
             why = DtLimit::Courant;
         }
+        if self.wave_speed > 0.0 && self.wave_courant * l0 / self.wave_speed < dt {
+            dt = self.wave_courant * l0 / self.wave_speed;
+            why = DtLimit::Wave;
+        }
         if nu_eff_max > 0.0 && self.diffusion_number * l0 * l0 / nu_eff_max < dt {
             dt = self.diffusion_number * l0 * l0 / nu_eff_max;
             why = DtLimit::Diffusion;
@@ -60,9 +75,14 @@ impl TimeControl {
         (dt, why)
     }
 
-    /// The largest eddy viscosity the diffusion limit allows at `dt_max` (m^2/s).
+    /// The largest eddy viscosity the diffusion limit allows at the target step (the
+    /// smaller of `dt_max` and the wave limit) (m^2/s).
     pub fn nu_max_at_dt_max(&self, l0: Real) -> Real {
-        self.diffusion_number * l0 * l0 / self.dt_max
+        let mut dt = self.dt_max;
+        if self.wave_speed > 0.0 {
+            dt = dt.min(self.wave_courant * l0 / self.wave_speed);
+        }
+        self.diffusion_number * l0 * l0 / dt
     }
 }
 

@@ -20,10 +20,12 @@ pub fn flag_surface_into(
     });
 }
 
-/// Adds the neighbour-count criterion: a particle is also on the surface when it has fewer
-/// than `ratio * N0` neighbours within the number-density radius. A compressed top row can
-/// reach `n >= beta n0` while it still misses a third of its neighbours; without this test
-/// such particles flicker between Dirichlet and unknown, which drives surface noise.
+/// Neighbour-count sub-check of Lee et al. (2011, PMPS; numerics guide 1.7; PolyMPS
+/// `updateParticleBC` PND_NEIGH, TinyMPS `checkSurfaceParticles`): a particle is on the
+/// surface only if `n_i < beta n0` **and** it has fewer than `ratio * N0` neighbours within
+/// the number-density radius. Applied after [`flag_surface_into`], it clears the PND flag of
+/// interior particles whose number density dips below `beta n0` through small disorder
+/// (false P = 0 holes inside the fluid drive pressure spikes and wall leaks).
 pub fn flag_by_count(
     kind: &[ParticleKind],
     count: &[u32],
@@ -33,8 +35,8 @@ pub fn flag_by_count(
 ) {
     let lim = ratio * n0_count as Real;
     out.par_iter_mut().enumerate().for_each(|(i, s)| {
-        if kind[i] != ParticleKind::Dummy && (count[i] as Real) < lim {
-            *s = true;
+        if kind[i] != ParticleKind::Dummy && (count[i] as Real) >= lim {
+            *s = false;
         }
     });
 }

@@ -88,6 +88,23 @@ pub fn pressure_gradient_into(
     form: GradientForm,
     out: &mut [Vec2],
 ) {
+    pressure_gradient_ext_into(nb, kind, pressure, p_hat, re, n0, form, false, out)
+}
+
+/// As [`pressure_gradient_into`]; `with_dummies` also sums over dummy particles (whose
+/// pressure must then be set, e.g. by hydrostatic extrapolation).
+#[allow(clippy::too_many_arguments)]
+pub fn pressure_gradient_ext_into(
+    nb: &Neighbours,
+    kind: &[ParticleKind],
+    pressure: &[Real],
+    p_hat: &[Real],
+    re: Real,
+    n0: Real,
+    form: GradientForm,
+    with_dummies: bool,
+    out: &mut [Vec2],
+) {
     let c = D / n0;
     out.par_iter_mut().enumerate().for_each(|(i, g)| {
         let mut s = Vec2::zeros();
@@ -95,7 +112,7 @@ pub fn pressure_gradient_into(
             for k in nb.range(i) {
                 let j = nb.j[k] as usize;
                 let r = nb.dist[k];
-                if r < re && kind[j] != ParticleKind::Dummy {
+                if r < re && (with_dummies || kind[j] != ParticleKind::Dummy) {
                     let b = match form {
                         GradientForm::Standard => pressure[j] - p_hat[i],
                         GradientForm::Cmps => (pressure[i] + pressure[j]) - (p_hat[i] + p_hat[j]),
@@ -106,6 +123,42 @@ pub fn pressure_gradient_into(
             }
         }
         *g = s * c;
+    });
+}
+
+/// Corrective matrix of Khayyer & Gotoh (2011) / Randles & Libersky, scaled so that it
+/// multiplies the `d/n0`-normalised gradient: `M_i = (1/d) C_i^{-1}` with
+/// `C_i = (1/n0) sum_j (r_ij x r_ij) w_ij / |r_ij|^2` over the same neighbours as the
+/// gradient. `M_i = I` on a full lattice; with a truncated neighbourhood (free surface,
+/// missing dummies) `M_i <grad P>_i` is exact for linear fields. Falls back to `I` when
+/// `det(d C_i) < 1e-3` (near-singular, isolated particles).
+pub fn gradient_correction_into(
+    nb: &Neighbours,
+    kind: &[ParticleKind],
+    re: Real,
+    n0: Real,
+    with_dummies: bool,
+    out: &mut [Matrix2<Real>],
+) {
+    out.par_iter_mut().enumerate().for_each(|(i, m)| {
+        *m = Matrix2::identity();
+        if kind[i] != ParticleKind::Fluid {
+            return;
+        }
+        let mut c = Matrix2::zeros();
+        for k in nb.range(i) {
+            let j = nb.j[k] as usize;
+            let r = nb.dist[k];
+            if r < re && r > 0.0 && (with_dummies || kind[j] != ParticleKind::Dummy) {
+                c += nb.r_ij[k] * nb.r_ij[k].transpose() * (Standard::w(r, re) / (r * r));
+            }
+        }
+        let c = c * (D / n0);
+        if c.determinant() > 1e-3 {
+            if let Some(inv) = c.try_inverse() {
+                *m = inv;
+            }
+        }
     });
 }
 

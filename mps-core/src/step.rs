@@ -20,8 +20,9 @@ use crate::free_surface::{flag_by_count, flag_surface_into};
 use crate::grid::Neighbours;
 use crate::math::{Real, Vec2};
 use crate::operators::{
-    min_pressure_into, neighbour_count_into, number_density_into, pressure_gradient_into,
-    strain_rate, velocity_gradient_into, viscous_term_into, GradientForm,
+    gradient_correction_into, min_pressure_into, neighbour_count_into, number_density_into,
+    pressure_gradient_ext_into, strain_rate, velocity_gradient_into, viscous_term_into,
+    GradientForm,
 };
 use crate::particles::{ParticleKind, ParticleSet};
 use crate::ppe::{LaplacianForm, PpeInfo, PpeInput, PpeParams, PressureSolver, SourceTerm};
@@ -101,6 +102,11 @@ pub struct SolverParams {
     pub surface_count_ratio: Option<Real>,
     /// Pressure-gradient model.
     pub gradient: GradientForm,
+    /// Apply the corrective matrix (Khayyer & Gotoh 2011) to the pressure gradient, making
+    /// it first-order consistent at the free surface and next to walls.
+    pub corrective_gradient: bool,
+    /// Include dummy particles (hydrostatically extrapolated pressure) in the gradient.
+    pub gradient_dummies: bool,
     /// Pressure Poisson equation.
     pub ppe: PpeParams,
     /// Collision model.
@@ -126,8 +132,10 @@ impl Default for SolverParams {
             gravity: Vec2::new(0.0, -9.81),
             radii: Radii::default(),
             beta: 0.97,
-            surface_count_ratio: None,
+            surface_count_ratio: Some(0.85),
             gradient: GradientForm::PaperEq6,
+            corrective_gradient: true,
+            gradient_dummies: true,
             ppe: PpeParams::default(),
             collision: CollisionParams::default(),
             time: TimeControl::default(),
@@ -244,6 +252,7 @@ struct StepScratch {
     vel_star: Vec<Vec2>,
     p_hat: Vec<Real>,
     grad_p: Vec<Vec2>,
+    corr: Vec<Matrix2<Real>>,
     dv: Vec<Vec2>,
     tmp: Vec<Real>,
     count: Vec<u32>,
@@ -568,25 +577,7 @@ impl Simulation {
         {
             let p = &mut self.particles;
             let re_g = self.reference.gradient.re;
-            min_pressure_into(&self.neighbours, &p.kind, &p.pressure, re_g, &mut sc.p_hat);
-            pressure_gradient_into(
-                &self.neighbours,
-                &p.kind,
-                &p.pressure,
-                &sc.p_hat,
-                re_g,
-                self.reference.gradient.n0,
-                prm.gradient,
-                &mut sc.grad_p,
-            );
-            for i in 0..np {
-                if p.kind[i] == ParticleKind::Fluid {
-                    let du = -(dt / prm.rho) * sc.grad_p[i];
-                    p.vel[i] += du;
-                    p.pos[i] += dt * du;
-                }
-            }
-            // 8. Dummy pressures (output and probes).
+            // 8. Dummy pressures (output, probes and, optionally, the gradient).
             extrapolate_dummy_pressure(
                 &self.neighbours,
                 &p.kind,
@@ -597,6 +588,39 @@ impl Simulation {
                 &mut p.pressure,
                 &mut sc.tmp,
             );
+            min_pressure_into(&self.neighbours, &p.kind, &p.pressure, re_g, &mut sc.p_hat);
+            pressure_gradient_ext_into(
+                &self.neighbours,
+                &p.kind,
+                &p.pressure,
+                &sc.p_hat,
+                re_g,
+                self.reference.gradient.n0,
+                prm.gradient,
+                prm.gradient_dummies,
+                &mut sc.grad_p,
+            );
+            if prm.corrective_gradient {
+                sc.corr.resize(np, Matrix2::identity());
+                gradient_correction_into(
+                    &self.neighbours,
+                    &p.kind,
+                    re_g,
+                    self.reference.gradient.n0,
+                    prm.gradient_dummies,
+                    &mut sc.corr,
+                );
+                for i in 0..np {
+                    sc.grad_p[i] = sc.corr[i] * sc.grad_p[i];
+                }
+            }
+            for i in 0..np {
+                if p.kind[i] == ParticleKind::Fluid {
+                    let du = -(dt / prm.rho) * sc.grad_p[i];
+                    p.vel[i] += du;
+                    p.pos[i] += dt * du;
+                }
+            }
         }
         self.t += dt;
         self.steps += 1;

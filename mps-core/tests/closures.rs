@@ -469,7 +469,10 @@ fn poiseuille_start_up() {
             // measured 3.9-6.4% is that error at 20 rows. The 3% needs a mirrored
             // wall velocity (Morris et al. 1997) in `viscous_term_into`: open work.
             assert!(errs[1] < 0.07, "t = {t}: wall-row plane error {}", errs[1]);
-            assert!(e < errs[1], "the effective plane must fit better than the wall row");
+            assert!(
+                e < errs[1],
+                "the effective plane must fit better than the wall row"
+            );
             next += 1;
         }
     }
