@@ -7,6 +7,8 @@
 
 pub mod geometry;
 pub mod probes;
+pub mod solitary;
+pub mod solitary_wall;
 pub mod still_water;
 
 use mps_core::body::RigidBody;
@@ -141,11 +143,23 @@ pub trait Case: Sync {
         end_time: Real,
         tables: &[ProbeTable],
     ) -> Vec<Metric>;
+    /// Members of a parameter sweep, each with the suffix its metric names carry (e.g.
+    /// `[H/h=0.40]`). Empty (the default) for a single-run case. When non-empty,
+    /// [`run_case`] runs every member instead of this case's own scene.
+    fn sweep(&self) -> Vec<(String, Box<dyn Case>)> {
+        Vec::new()
+    }
 }
 
 /// Every case, in report order.
 pub fn all_cases() -> Vec<Box<dyn Case>> {
-    vec![Box::new(still_water::StillWater)]
+    vec![
+        Box::new(still_water::StillWater),
+        Box::new(solitary_wall::SolitaryWallSweep::default()),
+        Box::new(solitary_wall::SolitaryWallSweep {
+            velocity: solitary::SolitaryVelocity::PaperEq30,
+        }),
+    ]
 }
 
 /// Looks a case up by CLI name.
@@ -161,6 +175,14 @@ pub fn case_by_id(id: &str) -> Result<Box<dyn Case>, CaseError> {
 /// Runs a case: builds the scene, steps to the end time landing on every probe stop time,
 /// samples the probes after every step, and computes the metrics. `progress(t, t_end)` is
 /// called after every step.
+///
+/// A sweep case ([`Case::sweep`] non-empty) runs its members one after the other. Their
+/// metrics are concatenated (the members name them with their suffix already); their run-level
+/// metrics get the suffix (`particles[H/h=0.40]`, ...), and the sweep adds the totals
+/// `particles` (the largest member), `steps` and `wall_time_s` (sums). Probe tables are
+/// renamed `<name>_<suffix with only alphanumerics and '.'>` (e.g. `runup_Hh0.40`). A failing
+/// member does not stop the sweep; `error` then lists the failures. `progress` sees the
+/// sweep's cumulative time.
 pub fn run_case(
     case: &dyn Case,
     opts: &RunOptions,
@@ -172,6 +194,75 @@ pub fn run_case(
             opts.resolution
         )));
     }
+    let members = case.sweep();
+    if members.is_empty() {
+        return run_single(case, opts, progress);
+    }
+    let n = members.len() as Real;
+    let mut out = RunOutput::default();
+    let (mut particles, mut steps, mut wall) = (0.0 as Real, 0.0, 0.0);
+    let mut errors = Vec::new();
+    for (k, (suffix, member)) in members.iter().enumerate() {
+        let o = run_single(member.as_ref(), opts, |t, end| {
+            progress(k as Real * end + t, n * end)
+        })?;
+        let file_suffix: String = suffix
+            .chars()
+            .filter(|c| c.is_ascii_alphanumeric() || *c == '.')
+            .collect();
+        for mut t in o.tables {
+            t.name = format!("{}_{file_suffix}", t.name);
+            out.tables.push(t);
+        }
+        for mut m in o.metrics {
+            match m.metric.as_str() {
+                "particles" => particles = particles.max(m.value),
+                "steps" => steps += m.value,
+                "wall_time_s" => wall += m.value,
+                _ => {}
+            }
+            if matches!(
+                m.metric.as_str(),
+                "particles" | "steps" | "wall_time_s" | "failed_at_s"
+            ) {
+                m.metric = format!("{}{suffix}", m.metric);
+            }
+            out.metrics.push(m);
+        }
+        if let Some(e) = o.error {
+            errors.push(format!("{suffix}: {e}"));
+        }
+    }
+    out.metrics.push(Metric::plain(
+        "particles",
+        particles,
+        "1",
+        "run (largest sweep member)",
+    ));
+    out.metrics.push(Metric::plain(
+        "steps",
+        steps,
+        "1",
+        "run (sum over the sweep)",
+    ));
+    out.metrics.push(Metric::plain(
+        "wall_time_s",
+        wall,
+        "s",
+        "run (sum over the sweep)",
+    ));
+    if !errors.is_empty() {
+        out.error = Some(errors.join("; "));
+    }
+    Ok(out)
+}
+
+/// [`run_case`] for one scene.
+fn run_single(
+    case: &dyn Case,
+    opts: &RunOptions,
+    mut progress: impl FnMut(Real, Real),
+) -> Result<RunOutput, CaseError> {
     let mut scene = case.build(opts.resolution)?;
     opts.variant.apply(&mut scene.params);
     scene.params.closure = opts.closure;

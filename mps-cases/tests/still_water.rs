@@ -6,10 +6,20 @@ use mps_cases::{case_by_id, run_case, RunOptions};
 #[test]
 fn coarse_still_water_holds_hydrostatic_mean_pressure() {
     let case = case_by_id("still-water").expect("case");
-    let opts = RunOptions { resolution: 0.5, end_time: Some(0.5), ..Default::default() };
+    let opts = RunOptions {
+        resolution: 0.5,
+        end_time: Some(0.5),
+        ..Default::default()
+    };
     let out = run_case(case.as_ref(), &opts, |_, _| {}).expect("runs");
     assert!(out.error.is_none(), "{:?}", out.error);
-    let get = |name: &str| out.metrics.iter().find(|m| m.metric == name).map(|m| m.value).expect(name);
+    let get = |name: &str| {
+        out.metrics
+            .iter()
+            .find(|m| m.metric == name)
+            .map(|m| m.value)
+            .expect(name)
+    };
     // 2%: the Foundation issue's bound on the time-mean bed pressure (measured -0.45% here).
     assert!(get("bed_pressure_mean_rel_error").abs() <= 0.02);
     // No leak and no blow-up: the speed stays well below the long-wave speed sqrt(g h) = 1.4

@@ -5,16 +5,21 @@
 //! mps-validate run <case> [--closure none] [--variant higher-order] [--resolution paper|F]
 //!                         [--end-time S] [--out DIR]
 //! mps-validate report [--out reports] [--resolution paper|F]
+//! mps-validate fit [--closure none] [--variant higher-order] [--resolution paper|F]
+//!                  [--out DIR] [--rerun]
 //! ```
 
+mod cache;
 mod check;
+mod doc;
+mod fit;
 mod output;
 mod plots;
 mod report;
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
-use mps_cases::{case_by_id, run_case, RunOptions};
+use mps_cases::{case_by_id, run_case, Case, RunOptions};
 use mps_core::{ClosureSpec, OperatorVariant};
 use output::{metrics_csv, probe_csv, write_atomic, MetricRow};
 use std::path::PathBuf;
@@ -34,7 +39,7 @@ struct Cli {
 enum Command {
     /// Run one case and write DIR/metrics.csv and DIR/probes/*.csv.
     Run {
-        /// Case name (still-water).
+        /// Case name (still-water, solitary-wall = the H/h sweep, solitary-wall-eq30).
         case: String,
         /// Turbulence closure: none, constant, mixing-length, k-epsilon.
         #[arg(long, default_value = "none")]
@@ -51,6 +56,26 @@ enum Command {
         /// Output directory.
         #[arg(long, default_value = "out")]
         out: PathBuf,
+    },
+    /// Power-law fit R/h = a (H/h)^b over the solitary-wall sweep, beside the paper's Eq. 32.
+    /// Reads DIR/metrics.csv when it holds the sweep for this closure, variant and resolution;
+    /// otherwise (or with --rerun) runs the sweep (`run solitary-wall`) into DIR first.
+    Fit {
+        /// Turbulence closure: none, constant, mixing-length, k-epsilon.
+        #[arg(long, default_value = "none")]
+        closure: String,
+        /// Operator variant: standard or higher-order.
+        #[arg(long, default_value = "higher-order")]
+        variant: String,
+        /// Resolution: `paper` or a refinement factor.
+        #[arg(long, default_value = "paper")]
+        resolution: String,
+        /// Directory of the sweep's metrics.csv and probes.
+        #[arg(long, default_value = "out/solitary-wall")]
+        out: PathBuf,
+        /// Run the sweep even if DIR/metrics.csv exists.
+        #[arg(long)]
+        rerun: bool,
     },
     /// Run the validation matrix and write the report (metrics.csv, index.md, SVG figures).
     Report {
@@ -86,6 +111,50 @@ pub fn parse_resolution(s: &str) -> Result<(f64, String)> {
     Ok((f, s.to_string()))
 }
 
+/// Runs one case (or sweep), appends the sweep fit when the run has `R_over_h[H/h=..]`
+/// points, and writes `out/metrics.csv` and `out/probes/*.csv`. Returns the rows and the
+/// run's error, if it stopped early.
+fn run_and_write(
+    case: &dyn Case,
+    opts: &RunOptions,
+    res_label: &str,
+    out: &std::path::Path,
+) -> Result<(Vec<MetricRow>, Option<String>)> {
+    let bar = report::run_bar(&format!(
+        "{} {} {}",
+        case.id(),
+        opts.closure.slug(),
+        opts.variant.slug()
+    ));
+    let mut outp = run_case(case, opts, |t, end| report::tick(&bar, t, end))
+        .with_context(|| format!("running {}", case.id()))?;
+    bar.finish();
+    if let Some(e) = &outp.error {
+        eprintln!("warning: the run stopped early: {e}");
+    }
+    let fit = fit::fit_metrics(&outp.metrics);
+    outp.metrics.extend(fit);
+    let rows: Vec<MetricRow> = outp
+        .metrics
+        .iter()
+        .map(|m| MetricRow {
+            case: case.id().into(),
+            closure: opts.closure.slug().into(),
+            variant: opts.variant.slug().into(),
+            resolution: res_label.to_string(),
+            metric: m.clone(),
+        })
+        .collect();
+    write_atomic(&out.join("metrics.csv"), &metrics_csv(&rows)?)?;
+    for t in &outp.tables {
+        write_atomic(
+            &out.join("probes").join(format!("{}.csv", t.name)),
+            &probe_csv(t)?,
+        )?;
+    }
+    Ok((rows, outp.error))
+}
+
 fn main() {
     if let Err(e) = real_main() {
         eprintln!("error: {e:#}");
@@ -119,36 +188,7 @@ fn real_main() -> Result<()> {
                 resolution: res,
                 end_time,
             };
-            let bar = report::run_bar(&format!(
-                "{} {} {}",
-                case.id(),
-                closure.slug(),
-                variant.slug()
-            ));
-            let outp = run_case(case.as_ref(), &opts, |t, end| report::tick(&bar, t, end))
-                .with_context(|| format!("running {}", case.id()))?;
-            bar.finish();
-            if let Some(e) = &outp.error {
-                eprintln!("warning: the run stopped early: {e}");
-            }
-            let rows: Vec<MetricRow> = outp
-                .metrics
-                .iter()
-                .map(|m| MetricRow {
-                    case: case.id().into(),
-                    closure: closure.slug().into(),
-                    variant: variant.slug().into(),
-                    resolution: res_label.clone(),
-                    metric: m.clone(),
-                })
-                .collect();
-            write_atomic(&out.join("metrics.csv"), &metrics_csv(&rows)?)?;
-            for t in &outp.tables {
-                write_atomic(
-                    &out.join("probes").join(format!("{}.csv", t.name)),
-                    &probe_csv(t)?,
-                )?;
-            }
+            let (rows, error) = run_and_write(case.as_ref(), &opts, &res_label, &out)?;
             for r in &rows {
                 println!(
                     "{:<32} {:>14.6e} {}",
@@ -156,10 +196,87 @@ fn real_main() -> Result<()> {
                 );
             }
             println!("wrote {}", out.join("metrics.csv").display());
-            match outp.error {
+            match error {
                 Some(e) => bail!("run failed: {e} (partial results written)"),
                 None => Ok(()),
             }
+        }
+        Command::Fit {
+            closure,
+            variant,
+            resolution,
+            out,
+            rerun,
+        } => {
+            let closure = ClosureSpec::from_slug(&closure)?;
+            let variant = OperatorVariant::from_slug(&variant)?;
+            let (res, res_label) = parse_resolution(&resolution)?;
+            let case = case_by_id("solitary-wall")?;
+            let path = out.join("metrics.csv");
+            let matches = |r: &MetricRow| {
+                r.case == case.id()
+                    && r.closure == closure.slug()
+                    && r.variant == variant.slug()
+                    && r.resolution == res_label
+            };
+            let mut rows: Vec<MetricRow> = if !rerun && path.is_file() {
+                output::read_metrics_csv(&path)?
+                    .into_iter()
+                    .filter(|r| matches(r))
+                    .collect()
+            } else {
+                Vec::new()
+            };
+            let metrics: Vec<mps_cases::Metric> = rows.iter().map(|r| r.metric.clone()).collect();
+            if fit::runup_points(&metrics).len() < 3 {
+                println!("running the solitary-wall sweep into {}", out.display());
+                let opts = RunOptions {
+                    closure,
+                    variant,
+                    resolution: res,
+                    end_time: None,
+                };
+                let (r, error) = run_and_write(case.as_ref(), &opts, &res_label, &out)?;
+                if let Some(e) = error {
+                    eprintln!("warning: part of the sweep failed: {e}");
+                }
+                rows = r;
+            } else {
+                println!("read {}", path.display());
+            }
+            let metrics: Vec<mps_cases::Metric> = rows.iter().map(|r| r.metric.clone()).collect();
+            let pts = fit::runup_points(&metrics);
+            println!(
+                "{:>6} {:>10} {:>12} {:>9}",
+                "H/h", "R/h", "Eq. 32", "rel.err"
+            );
+            for (hh, r) in &pts {
+                let e = mps_cases::solitary_wall::eq32(*hh);
+                println!("{hh:>6.2} {r:>10.4} {e:>12.4} {:>9.4}", (r - e) / e);
+            }
+            let (x, y): (Vec<f64>, Vec<f64>) = pts.iter().copied().unzip();
+            let f = fit::fit_power_law(&x, &y)?;
+            print!("{}", fit::fit_table(&f));
+            let refdir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../reference-data/camfield_street_1969");
+            match fit::load_runup_reference(&refdir) {
+                Ok(data) => {
+                    println!("Camfield & Street (1969), {} points:", data.len());
+                    for d in data {
+                        let ours = f.a * d.h_over_h.powf(f.b);
+                        println!(
+                            "{:>6.2} measured {:>8.4} fit {:>8.4} rel.err {:>8.4}  ({})",
+                            d.h_over_h,
+                            d.r_over_h,
+                            ours,
+                            (ours - d.r_over_h) / d.r_over_h,
+                            d.source
+                        );
+                    }
+                }
+                Err(e) => println!("Camfield & Street (1969): {e}"),
+            }
+            Ok(())
         }
         Command::Report {
             out,

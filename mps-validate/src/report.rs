@@ -1,6 +1,8 @@
-//! The validation report: runs the matrix, writes metrics.csv, probe CSVs, SVG figures and
-//! index.md.
+//! The validation report: runs the matrix (cached, in parallel), writes metrics.csv, probe
+//! CSVs, SVG figures, index.md and a self-contained index.html.
 
+use crate::cache;
+use crate::doc::{Block, Doc};
 use crate::output::{metrics_csv, probe_csv, write_atomic, MetricRow};
 use crate::plots::{closure_color, xy_plot, Series};
 use anyhow::{Context, Result};
@@ -9,7 +11,6 @@ use mps_cases::probes::ProbeTable;
 use mps_cases::{case_by_id, run_case, RunOptions, RunOutput};
 use mps_core::{ClosureSpec, OperatorVariant};
 use rayon::prelude::*;
-use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
 
@@ -51,6 +52,60 @@ impl RunKey {
     }
 }
 
+/// Runs one matrix entry, or loads it from the cache.
+fn run_cached(
+    out: &Path,
+    k: &RunKey,
+    res: f64,
+    res_label: &str,
+    end_time: Option<f64>,
+    bar: &ProgressBar,
+) -> Result<RunOutput> {
+    let case = case_by_id(k.case)?;
+    let opts = RunOptions {
+        closure: k.closure,
+        variant: k.variant,
+        resolution: res,
+        end_time,
+    };
+    let mut scene = case.build(res)?;
+    k.variant.apply(&mut scene.params);
+    scene.params.closure = k.closure;
+    let key = cache::key(&[
+        k.case.to_string(),
+        format!("{:?}", k.closure),
+        k.variant.slug().to_string(),
+        format!("{res}"),
+        format!("{end_time:?}"),
+        format!("{:?}", scene.params),
+        format!("{}", scene.particles.len()),
+    ]);
+    let dir = cache::dir(out, &key);
+    if let Some(o) = cache::load(&dir) {
+        bar.finish_with_message("cached");
+        return Ok(o);
+    }
+    let o = run_case(case.as_ref(), &opts, |t, e| tick(bar, t, e))
+        .with_context(|| format!("run {}", k.dir_name(res_label)))?;
+    bar.finish();
+    let rows = rows_of(k, res_label, &o);
+    cache::store(&dir, &rows, &o)?;
+    Ok(o)
+}
+
+fn rows_of(k: &RunKey, res_label: &str, o: &RunOutput) -> Vec<MetricRow> {
+    o.metrics
+        .iter()
+        .map(|m| MetricRow {
+            case: k.case.into(),
+            closure: k.closure.slug().into(),
+            variant: k.variant.slug().into(),
+            resolution: res_label.into(),
+            metric: m.clone(),
+        })
+        .collect()
+}
+
 /// Runs the matrix and writes the report into `out`.
 pub fn report(out: &Path, res: f64, res_label: &str, end_time: Option<f64>) -> Result<()> {
     let started = Instant::now();
@@ -83,22 +138,13 @@ pub fn report(out: &Path, res: f64, res_label: &str, end_time: Option<f64>) -> R
     let results: Vec<Result<(RunKey, RunOutput)>> = keys
         .par_iter()
         .map(|k| {
-            let case = case_by_id(k.case)?;
             let bar = mp.add(run_bar(&format!(
                 "{} {} {}",
                 k.case,
                 k.closure.slug(),
                 k.variant.slug()
             )));
-            let opts = RunOptions {
-                closure: k.closure,
-                variant: k.variant,
-                resolution: res,
-                end_time,
-            };
-            let o = run_case(case.as_ref(), &opts, |t, e| tick(&bar, t, e))
-                .with_context(|| format!("run {}", k.dir_name(res_label)))?;
-            bar.finish();
+            let o = run_cached(out, k, res, res_label, end_time, &bar)?;
             total.inc(1);
             Ok((k.clone(), o))
         })
@@ -120,22 +166,16 @@ pub fn report(out: &Path, res: f64, res_label: &str, end_time: Option<f64>) -> R
                 &probe_csv(t)?,
             )?;
         }
-        for m in &o.metrics {
-            rows.push(MetricRow {
-                case: k.case.into(),
-                closure: k.closure.slug().into(),
-                variant: k.variant.slug().into(),
-                resolution: res_label.into(),
-                metric: m.clone(),
-            });
-        }
+        rows.extend(rows_of(k, res_label, o));
     }
     write_atomic(&out.join("metrics.csv"), &metrics_csv(&rows)?)?;
-    still_water_figures(out, &runs)?;
+    still_water_figures(out, &runs, res)?;
     let elapsed = started.elapsed().as_secs_f64();
+    let doc = index_doc(&rows, elapsed, res_label);
+    write_atomic(&out.join("index.md"), doc.to_markdown().as_bytes())?;
     write_atomic(
-        &out.join("index.md"),
-        index_md(&rows, elapsed, res_label).as_bytes(),
+        &out.join("index.html"),
+        doc.to_html(out, "MPS validation report").as_bytes(),
     )?;
     println!("report written to {} in {:.1} s", out.display(), elapsed);
     Ok(())
@@ -145,7 +185,7 @@ fn table<'a>(o: &'a RunOutput, name: &str) -> Option<&'a ProbeTable> {
     o.tables.iter().find(|t| t.name == name)
 }
 
-fn still_water_figures(out: &Path, runs: &[(RunKey, RunOutput)]) -> Result<()> {
+fn still_water_figures(out: &Path, runs: &[(RunKey, RunOutput)], res_factor: f64) -> Result<()> {
     use mps_cases::still_water::{DEPTH, T_PROFILE};
     let rho_g = 1000.0 * 9.81;
     let mut fig2 = Vec::new();
@@ -190,9 +230,11 @@ fn still_water_figures(out: &Path, runs: &[(RunKey, RunOutput)]) -> Result<()> {
         "p [Pa]",
         &fig2,
     )?;
+    // y_s: the Dirichlet level, the top particle centres (l0 = h / (51 x resolution)).
+    let y_s = DEPTH - 0.5 * DEPTH / (51.0 * res_factor).round();
     fig3.push(Series::reference(
         "hydrostatic rho g (y_s - y)",
-        vec![(rho_g * DEPTH, -0.0), (0.0, DEPTH)],
+        vec![(rho_g * y_s, 0.0), (0.0, y_s)],
     ));
     xy_plot(
         &out.join("fig3_pressure_profile.svg"),
@@ -204,33 +246,94 @@ fn still_water_figures(out: &Path, runs: &[(RunKey, RunOutput)]) -> Result<()> {
     Ok(())
 }
 
-fn index_md(rows: &[MetricRow], elapsed: f64, res: &str) -> String {
-    let mut s = String::new();
-    let _ = writeln!(s, "# MPS validation report\n");
-    let _ = writeln!(s, "Resolution: `{res}`. Generated by `cargo run --release -p mps-validate -- report` in {elapsed:.1} s.\n");
-    let _ = writeln!(s, "## Still-water tank (paper section 5.1)\n");
-    let _ = writeln!(
-        s,
-        "| closure | variant | metric | value | reference | rel. error | unit |"
-    );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+fn fmt(v: Option<f64>) -> String {
+    v.map(|x| format!("{x:.4e}")).unwrap_or_default()
+}
+
+fn index_doc(rows: &[MetricRow], elapsed: f64, res: &str) -> Doc {
+    let mut d = Doc::default();
+    d.push(Block::Heading(1, "MPS validation report".into()));
+    d.push(Block::Para(format!(
+        "Resolution `{res}`. Produced by `cargo run --release -p mps-validate -- report` in {elapsed:.1} s on this machine \
+         (runs in parallel; cached runs are not repeated). Metrics: `metrics.csv` (columns \
+         case,closure,variant,resolution,metric,value,reference,rel_error,unit,source); probe time series: `runs/*/probes/*.csv`."
+    )));
+    d.push(Block::Heading(
+        2,
+        "Still-water tank (paper section 5.1, Figs. 2 and 3)".into(),
+    ));
+    d.push(Block::Para(
+        "Reference: hydrostatics rho g h = 1962 Pa at the bed probe (wall particle at x = 0.1 m, y = -l0/2), with P = 0 \
+         imposed at the surface-particle centres (reference-data/hydrostatics/SOURCE.md). The paper reports this case \
+         only as figures (no error numbers). Acceptance bounds (mps-validate/tolerances.toml): |mean error| <= 2%, \
+         std <= 5% of rho g h (higher-order variant), max speed at the end < 0.014 m/s, no run stopped early."
+            .into(),
+    ));
+    let names = [
+        "bed_pressure_mean_rel_error",
+        "bed_pressure_std_rel",
+        "max_speed_end",
+        "profile_rms_rel_error",
+        "steps",
+        "wall_time_s",
+        "failed_at_s",
+    ];
+    let mut header = vec!["closure".to_string(), "variant".to_string()];
+    header.extend(names.iter().map(|s| s.to_string()));
+    let mut keys: Vec<(String, String)> = Vec::new();
     for r in rows.iter().filter(|r| r.case == "still-water") {
-        let f = |v: Option<f64>| v.map(|x| format!("{x:.4e}")).unwrap_or_else(|| "".into());
-        let _ = writeln!(
-            s,
-            "| {} | {} | {} | {:.4e} | {} | {} | {} |",
-            r.closure,
-            r.variant,
-            r.metric.metric,
-            r.metric.value,
-            f(r.metric.reference),
-            f(r.metric.rel_error),
-            r.metric.unit
-        );
+        let k = (r.closure.clone(), r.variant.clone());
+        if !keys.contains(&k) {
+            keys.push(k);
+        }
     }
-    let _ = writeln!(
-        s,
-        "\n![Fig. 2](fig2_bed_pressure.svg)\n\n![Fig. 3](fig3_pressure_profile.svg)\n"
-    );
-    s
+    let table_rows = keys
+        .iter()
+        .map(|(c, v)| {
+            let mut row = vec![c.clone(), v.clone()];
+            for n in names {
+                let val = rows
+                    .iter()
+                    .find(|r| {
+                        r.case == "still-water"
+                            && &r.closure == c
+                            && &r.variant == v
+                            && r.metric.metric == n
+                    })
+                    .map(|r| r.metric.value);
+                row.push(fmt(val));
+            }
+            row
+        })
+        .collect();
+    d.push(Block::Table(header, table_rows));
+    d.push(Block::Figure(
+        "fig2_bed_pressure.svg".into(),
+        "Fig. 2: bed pressure at x = 0.1 m, standard vs higher-order, with rho g h".into(),
+    ));
+    d.push(Block::Figure(
+        "fig3_pressure_profile.svg".into(),
+        "Fig. 3: pressure along x = 0.1 m at t = 0.2 s against hydrostatics".into(),
+    ));
+    d.push(Block::Heading(2, "Cases not yet implemented".into()));
+    d.push(Block::List(vec![
+        "solitary-wall (section 5.2, Figs. 4-6, Eq. 32): in progress. Camfield & Street (1969): reference data missing.".into(),
+        "solitary-slope (section 5.3, Figs. 7-10, Eqs. 33-35): not started.".into(),
+        "landslide (section 5.4, Figs. 11-13, Table 1): not started. Heinrich (1992): reference data missing.".into(),
+    ]));
+    d.push(Block::Heading(
+        2,
+        "Deviations from the printed paper".into(),
+    ));
+    d.push(Block::List(vec![
+        "PPE sign (Eq. 24): we use lap P = -gamma rho/dt^2 (n* - n0)/n0 (Koshizuka & Oka 1996); the printed sign gives compressed regions negative pressure.".into(),
+        "lambda (Eq. 9) and n0: discrete sums over the initial lattice, one per radius; the continuous integral makes the Laplacian 1.4-1.9x wrong.".into(),
+        "Gradient: the paper's Eq. 6 bracket (P_i + P_j) - 2 P^_i with the Khayyer & Gotoh (2011) corrective matrix and dummy particles at extrapolated pressure. The CMPS bracket with a neighbourhood-minimum P^ gives zero gradient for hydrostatics (unit test).".into(),
+        "Free surface: Eq. 28 plus the neighbour-count sub-check of Lee et al. (2011): a particle is on the surface only if n < 0.97 n0 and it has fewer than 0.85 N0 neighbours.".into(),
+        "Time step: the paper's 0.003 s is the cap; a gravity-wave limit sqrt(g h) dt / l0 <= 0.36 sets dt = 1.0e-3 s for still water, because at 0.003 s (ratio 1.07) the tank blows up within 0.5 s.".into(),
+        "Walls: one wall layer + ceil(re_max/l0) - 1 dummy layers; dummies coupled hydrostatically in the PPE, and the divergence source sees u* without its g dt part so gravity is not counted twice at walls.".into(),
+        "Solitary wave velocity: the continuity-consistent u = c eta/(h + eta), w = -z' du/dx is the default; the paper's Eq. 30 is selectable.".into(),
+        "Landslide: starts from still water (the paper's sentence that Eq. 29 initialised it contradicts Heinrich's experiment).".into(),
+    ]));
+    d
 }

@@ -1,0 +1,553 @@
+//! Solitary-wave run-up on a vertical wall (paper section 5.2, Eqs. 29-32, Figs. 4-6).
+//!
+//! Tank 3 m long with vertical end walls, still depth h = 0.5 m. A solitary wave (Eq. 29)
+//! starts in the left part and runs to the right wall; the sweep covers H/h = 0.30, 0.35, ...,
+//! 0.60 (the paper's H = 0.15-0.30 m), one run per value ([`SolitaryWallSweep`], CLI case
+//! `solitary-wall`; [`SolitaryWall`] is one member).
+//!
+//! * **Resolution.** The paper's spacing is 0.035 m (~1600 particles). We take
+//!   `l0 = h/14 = 0.0357 m`, so that both h (14 rows) and L (84 columns) are whole multiples
+//!   of l0 (0.035 m divides neither); 1176 still-water particles plus the wave volume
+//!   (about 1440 fluid particles at H/h = 0.40). `--resolution F` uses `round(14 F)` rows.
+//! * **Time step.** dt_max = 0.003 s (the paper's); Courant Cr = 0.2 (Eq. 31); the gravity-wave
+//!   limit uses `wave_speed = sqrt(g (h + H))` (conservative: the crest speed). At the paper
+//!   resolution the wave limit gives 0.0047-0.0050 s, so 0.003 s binds until the run-up jet
+//!   makes the Courant limit bind.
+//! * **Crest position.** `x0 = 1.2 m = 0.4 L` for every H/h (documented choice). The guide's
+//!   placement `eta(0) = 0.05 H` needs `x0 = 2.18/k` = 1.6-2.3 m (H/h = 0.6-0.3) and the same
+//!   distance again before the right wall, i.e. a 3.2-4.6 m run in a 3 m tank: impossible.
+//!   With x0 = 1.2 m, `eta(0)/H` = 0.34 (H/h = 0.3) ... 0.15 (0.6) at the left wall and
+//!   `eta(L)/H` = 0.12 ... 0.03 at the right wall; the crest runs 1.8 m, and the maximum
+//!   run-up falls at t ~ 0.7-0.8 s, as in the paper's Fig. 5 (highest run-up at 0.7 s).
+//! * **Initial state.** Lattice sites below `h + eta(x)` (centres at `(i + 1/2) l0`), velocity
+//!   [`SolitaryVelocity::Consistent`] by default (guide F4) or the paper's Eq. 30 (case
+//!   `solitary-wall-eq30`), hydrostatic pressure `rho g (y_s(x) - y)` below the highest particle
+//!   centre `y_s` of each column (the PPE's Dirichlet level; the first projection then only
+//!   corrects it).
+//! * **End time** 1.5 s: about twice the time of the maximum run-up (`t_runup_max` is reported
+//!   so the choice can be checked).
+//!
+//! Measurements (probe [`RunUpProbe`], tables `runup` and `crest`):
+//! * **Connected fluid**: fluid particles reached by a flood fill from the lowest fluid particle
+//!   (deep water at the bed) through links `|r_ij| <= 1.5 l0`, and with `n_i >= 0.5 n0`; this
+//!   drops splash, droplets and isolated particles.
+//! * **Wall contact elevation** `z_contact(t)`: the highest connected particle whose centre is
+//!   within 1.5 l0 of the right wall plane `x = L` (i.e. `L - x_i <= 1.5 l0`), plus `l0/2` (the
+//!   particle's top: at rest this gives exactly h). `z_contact_2` additionally requires a second
+//!   film layer: another connected particle at `0.5 l0 < x_i - x_j`, `L - x_j <= 2.5 l0`,
+//!   `|y_j - y_i| <= 0.75 l0`. Run-up `R = max_t z_contact - h`.
+//! * **Surface elevation** `eta(x)` in bins of width l0: the highest connected centre + l0/2 - h.
+//!   Crest: the highest bin left of `L - 0.5 m` (so the water piled up at the wall by the
+//!   reflected front is not taken for the crest), refined by a least-squares parabola through
+//!   the bins within `0.5/k` of the current estimate, recentred on the vertex until it stops
+//!   moving (averages the +-l0/2 particle quantisation); the vertex gives the crest position
+//!   and height.
+//! * **Celerity**: least-squares slope of the crest position over the samples with
+//!   `x0 + 0.15 m <= x_crest <= L - 0.9 m`, against `sqrt(g (h + H))`. The front already
+//!   touches the wall at t = 0 (`eta(L) > 0`) and its reflection runs back over the crest, so
+//!   the window ends ~1/k before the wall. **Crest height loss**:
+//!   `(H - eta_crest)/H` with `eta_crest` the mean crest height over the last 5 samples of that
+//!   window.
+
+use crate::geometry::{solid_layers, Tank};
+use crate::probes::{Probe, ProbeTable};
+use crate::solitary::{
+    fill_solitary, hydrostatic_pressure_columns, SolitaryVelocity, SolitaryWave,
+};
+use crate::{Case, CaseError, Metric, Scene};
+use mps_core::math::{Real, Vec2};
+use mps_core::{ParticleKind, ParticleSet, Simulation, SolverParams};
+
+/// Tank length L (m).
+pub const LENGTH: Real = 3.0;
+/// Still-water depth h (m).
+pub const DEPTH: Real = 0.5;
+/// Fluid rows below still water at the paper resolution (`l0 = h/14 = 0.0357 m`).
+pub const ROWS_PAPER: i64 = 14;
+/// Initial crest position x0 (m) from the left wall.
+pub const X0: Real = 1.2;
+/// Height of the side walls above the bed (m).
+pub const WALL_HEIGHT: Real = 2.0;
+/// Default end time (s).
+pub const END_TIME: Real = 1.5;
+/// The sweep of H/h.
+pub const SWEEP: [Real; 7] = [0.30, 0.35, 0.40, 0.45, 0.50, 0.55, 0.60];
+/// Start of the celerity window: crest at `x0 + WINDOW_START` (m).
+pub const WINDOW_START: Real = 0.15;
+/// End of the celerity window: crest at `L - WINDOW_END` (m).
+pub const WINDOW_END: Real = 0.9;
+/// The crest is searched left of `L - CREST_SEARCH_GAP` (m).
+pub const CREST_SEARCH_GAP: Real = 0.5;
+/// Half-width of the crest parabola fit, `CREST_FIT_KX / k` (sech^2 drops to 0.79 there).
+pub const CREST_FIT_KX: Real = 0.5;
+/// Paper Eq. 32: `R/h = 2.862 (H/h)^1.230`.
+pub const EQ32_A: Real = 2.862;
+/// Exponent of Eq. 32.
+pub const EQ32_B: Real = 1.230;
+/// Source label of the Eq. 32 reference.
+pub const EQ32_SOURCE: &str = "paper Eq. 32 (the paper's fit to its own MPS results)";
+
+/// Metric key `name[H/h=0.40]`.
+pub fn key(name: &str, h_over_h: Real) -> String {
+    format!("{name}[H/h={h_over_h:.2}]")
+}
+
+/// Eq. 32 run-up `R/h` at `H/h`.
+pub fn eq32(h_over_h: Real) -> Real {
+    EQ32_A * h_over_h.powf(EQ32_B)
+}
+
+/// Fluid rows below still water at resolution factor `resolution`.
+fn rows(resolution: Real) -> Result<i64, CaseError> {
+    let n = ((ROWS_PAPER as Real) * resolution).round() as i64;
+    if n < 4 {
+        return Err(CaseError::InvalidOption(format!(
+            "resolution {resolution} gives fewer than 4 particle rows in the depth"
+        )));
+    }
+    Ok(n)
+}
+
+/// One run of the solitary-wave wall case at a given H/h.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolitaryWall {
+    /// Wave height over still depth.
+    pub h_over_h: Real,
+    /// Initial velocity field.
+    pub velocity: SolitaryVelocity,
+}
+
+impl SolitaryWall {
+    /// The wave of this run (gravity 9.81 m/s^2, as `SolverParams::default`).
+    pub fn wave(&self, g: Real) -> SolitaryWave {
+        SolitaryWave {
+            depth: DEPTH,
+            height: self.h_over_h * DEPTH,
+            x0: X0,
+            g,
+        }
+    }
+}
+
+impl Case for SolitaryWall {
+    fn id(&self) -> &'static str {
+        match self.velocity {
+            SolitaryVelocity::Consistent => "solitary-wall",
+            SolitaryVelocity::PaperEq30 => "solitary-wall-eq30",
+        }
+    }
+    fn title(&self) -> &'static str {
+        "Solitary-wave run-up on a vertical wall (paper section 5.2), one H/h"
+    }
+    fn build(&self, resolution: Real) -> Result<Scene, CaseError> {
+        if !(self.h_over_h > 0.0 && self.h_over_h < 0.8) {
+            return Err(CaseError::InvalidOption(format!(
+                "H/h = {} outside (0, 0.8)",
+                self.h_over_h
+            )));
+        }
+        let ny = rows(resolution)?;
+        let l0 = DEPTH / ny as Real;
+        let nx = (LENGTH / l0).round() as i64;
+        let mut params = SolverParams {
+            l0,
+            ..Default::default()
+        };
+        let g = -params.gravity.y;
+        let wave = self.wave(g);
+        let layers = solid_layers(params.radii.laplacian.max(params.radii.number_density));
+        let ny_wall = (WALL_HEIGHT / l0).round() as i64;
+        let mut p = ParticleSet::new();
+        Tank {
+            nx,
+            ny_wall,
+            layers,
+            left_wall: true,
+            right_wall: true,
+        }
+        .build(l0, &mut p);
+        let top = fill_solitary(&mut p, l0, nx, &wave, self.velocity);
+        hydrostatic_pressure_columns(&mut p, params.rho, g, l0, &top);
+        let pad = (layers as Real + 2.0) * l0;
+        params.domain_min = Vec2::new(-pad, -pad);
+        params.domain_max = Vec2::new(LENGTH + pad, 2.0 * WALL_HEIGHT);
+        params.time.dt_max = 0.003;
+        params.time.wave_speed = wave.celerity();
+        Ok(Scene {
+            particles: p,
+            params,
+            bodies: Vec::new(),
+            end_time: END_TIME,
+        })
+    }
+    fn probes(&self, scene: &Scene) -> Vec<Box<dyn Probe>> {
+        let k = self.wave(-scene.params.gravity.y).k();
+        vec![Box::new(RunUpProbe::new(scene.params.l0, CREST_FIT_KX / k))]
+    }
+    fn metrics(&self, params: &SolverParams, _end: Real, tables: &[ProbeTable]) -> Vec<Metric> {
+        let g = -params.gravity.y;
+        let wave = self.wave(g);
+        let hh = self.h_over_h;
+        let mut out = Vec::new();
+        if let Some(t) = tables.iter().find(|t| t.name == "runup") {
+            let time = t.column("t").unwrap_or_default();
+            for (col, name) in [
+                ("z_contact", "R_over_h"),
+                ("z_contact_2", "R_over_h_2layers"),
+            ] {
+                let z = t.column(col).unwrap_or_default();
+                let (k, zmax) = z.iter().enumerate().filter(|(_, v)| v.is_finite()).fold(
+                    (usize::MAX, Real::NEG_INFINITY),
+                    |acc, (i, &v)| {
+                        if v > acc.1 {
+                            (i, v)
+                        } else {
+                            acc
+                        }
+                    },
+                );
+                if k == usize::MAX {
+                    continue;
+                }
+                let r = (zmax - DEPTH) / DEPTH;
+                out.push(Metric::against(
+                    &key(name, hh),
+                    r,
+                    eq32(hh),
+                    "1",
+                    EQ32_SOURCE,
+                ));
+                if name == "R_over_h" {
+                    out.push(Metric::plain(
+                        &key("t_runup_max", hh),
+                        time[k],
+                        "s",
+                        "time of the maximum wall contact elevation (1 layer)",
+                    ));
+                    out.push(Metric::against(
+                        &key("R_over_h_linear_ref", hh),
+                        r,
+                        2.0 * hh,
+                        "1",
+                        "linear long-wave limit R = 2H (valid for small H/h only)",
+                    ));
+                }
+            }
+        }
+        if let Some(t) = tables.iter().find(|t| t.name == "crest") {
+            let time = t.column("t").unwrap_or_default();
+            let xc = t.column("x_crest").unwrap_or_default();
+            let ec = t.column("eta_crest").unwrap_or_default();
+            let (lo, hi) = (X0 + WINDOW_START, LENGTH - WINDOW_END);
+            // The window: from the first sample past `lo` to the last before `hi`, in time.
+            let first = xc.iter().position(|&x| x >= lo);
+            let last = xc.iter().position(|&x| x > hi).map(|k| k.saturating_sub(1));
+            if let (Some(a), Some(b)) = (first, last) {
+                if b > a + 4 {
+                    let ts = &time[a..=b];
+                    let xs = &xc[a..=b];
+                    let n = ts.len() as Real;
+                    let tm = ts.iter().sum::<Real>() / n;
+                    let xm = xs.iter().sum::<Real>() / n;
+                    let sxy: Real = ts.iter().zip(xs).map(|(t, x)| (t - tm) * (x - xm)).sum();
+                    let sxx: Real = ts.iter().map(|t| (t - tm) * (t - tm)).sum();
+                    let c = sxy / sxx;
+                    let src = "sqrt(g (h + H)) (solitary-wave celerity)";
+                    let m = Metric::against(&key("celerity", hh), c, wave.celerity(), "m/s", src);
+                    out.push(Metric::plain(
+                        &key("celerity_rel_error", hh),
+                        m.rel_error.unwrap_or(Real::NAN),
+                        "1",
+                        src,
+                    ));
+                    out.push(m);
+                    let tail = &ec[(b + 1).saturating_sub(5).max(a)..=b];
+                    let e = tail.iter().sum::<Real>() / tail.len() as Real;
+                    out.push(Metric::plain(
+                        &key("crest_height_loss_rel", hh),
+                        (wave.height - e) / wave.height,
+                        "1",
+                        "(H - crest height at the end of the celerity window)/H",
+                    ));
+                }
+            }
+        }
+        out
+    }
+}
+
+/// The registered sweep: H/h = 0.30, ..., 0.60, one [`SolitaryWall`] run each. Used as a
+/// single case (`build`, `probes`, `metrics`) it is the H/h = 0.40 member (paper Figs. 5-6).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct SolitaryWallSweep {
+    /// Initial velocity field of every member.
+    pub velocity: SolitaryVelocity,
+}
+
+impl SolitaryWallSweep {
+    fn single(&self) -> SolitaryWall {
+        SolitaryWall {
+            h_over_h: 0.40,
+            velocity: self.velocity,
+        }
+    }
+}
+
+impl Case for SolitaryWallSweep {
+    fn id(&self) -> &'static str {
+        self.single().id()
+    }
+    fn title(&self) -> &'static str {
+        match self.velocity {
+            SolitaryVelocity::Consistent => {
+                "Solitary-wave run-up on a vertical wall (paper section 5.2)"
+            }
+            SolitaryVelocity::PaperEq30 => {
+                "Solitary-wave run-up on a vertical wall (paper section 5.2), Eq. 30 velocity"
+            }
+        }
+    }
+    fn build(&self, resolution: Real) -> Result<Scene, CaseError> {
+        self.single().build(resolution)
+    }
+    fn probes(&self, scene: &Scene) -> Vec<Box<dyn Probe>> {
+        self.single().probes(scene)
+    }
+    fn metrics(&self, params: &SolverParams, end: Real, tables: &[ProbeTable]) -> Vec<Metric> {
+        self.single().metrics(params, end, tables)
+    }
+    fn sweep(&self) -> Vec<(String, Box<dyn Case>)> {
+        SWEEP
+            .iter()
+            .map(|&hh| {
+                let c: Box<dyn Case> = Box::new(SolitaryWall {
+                    h_over_h: hh,
+                    velocity: self.velocity,
+                });
+                (format!("[H/h={hh:.2}]"), c)
+            })
+            .collect()
+    }
+}
+
+/// Solves the 3x3 system `m x = v` by Gaussian elimination with partial pivoting.
+fn solve3(mut m: [[Real; 3]; 3], mut v: [Real; 3]) -> Option<[Real; 3]> {
+    for c in 0..3 {
+        let piv = (c..3).max_by(|&a, &b| m[a][c].abs().total_cmp(&m[b][c].abs()))?;
+        if m[piv][c].abs() < 1e-300 {
+            return None;
+        }
+        m.swap(c, piv);
+        v.swap(c, piv);
+        for r in c + 1..3 {
+            let f = m[r][c] / m[c][c];
+            for k in c..3 {
+                m[r][k] -= f * m[c][k];
+            }
+            v[r] -= f * v[c];
+        }
+    }
+    let mut x = [0.0; 3];
+    for r in (0..3).rev() {
+        let s: Real = (r + 1..3).map(|k| m[r][k] * x[k]).sum();
+        x[r] = (v[r] - s) / m[r][r];
+    }
+    Some(x)
+}
+
+/// Flood fill of the connected fluid (see the module doc). Returns a flag per particle.
+pub fn connected_fluid(sim: &Simulation) -> Vec<bool> {
+    let p = &sim.particles;
+    let l0 = sim.params.l0;
+    let n0 = sim.reference.number_density.n0;
+    let link = 1.5 * l0;
+    let fluid: Vec<usize> = (0..p.len())
+        .filter(|&i| p.kind[i] == ParticleKind::Fluid)
+        .collect();
+    let mut ok = vec![false; p.len()];
+    if fluid.is_empty() {
+        return ok;
+    }
+    let (mut x_lo, mut y_lo) = (Real::INFINITY, Real::INFINITY);
+    let (mut x_hi, mut y_hi) = (Real::NEG_INFINITY, Real::NEG_INFINITY);
+    for &i in &fluid {
+        let r = p.pos[i];
+        x_lo = x_lo.min(r.x);
+        y_lo = y_lo.min(r.y);
+        x_hi = x_hi.max(r.x);
+        y_hi = y_hi.max(r.y);
+    }
+    let nx = ((x_hi - x_lo) / link).floor() as usize + 1;
+    let ny = ((y_hi - y_lo) / link).floor() as usize + 1;
+    let cell = |r: Vec2| {
+        (
+            ((r.x - x_lo) / link).floor() as usize,
+            ((r.y - y_lo) / link).floor() as usize,
+        )
+    };
+    let mut head = vec![usize::MAX; nx * ny];
+    let mut next = vec![usize::MAX; p.len()];
+    for &i in &fluid {
+        let (cx, cy) = cell(p.pos[i]);
+        next[i] = head[cy * nx + cx];
+        head[cy * nx + cx] = i;
+    }
+    let eligible = |i: usize| p.n.get(i).map_or(true, |&n| n >= 0.5 * n0);
+    let seed = fluid
+        .iter()
+        .copied()
+        .filter(|&i| eligible(i))
+        .min_by(|&a, &b| p.pos[a].y.total_cmp(&p.pos[b].y).then(a.cmp(&b)));
+    let Some(seed) = seed else { return ok };
+    let mut stack = vec![seed];
+    ok[seed] = true;
+    while let Some(i) = stack.pop() {
+        let (cx, cy) = cell(p.pos[i]);
+        for gy in cy.saturating_sub(1)..=(cy + 1).min(ny - 1) {
+            for gx in cx.saturating_sub(1)..=(cx + 1).min(nx - 1) {
+                let mut j = head[gy * nx + gx];
+                while j != usize::MAX {
+                    if !ok[j] && eligible(j) && (p.pos[j] - p.pos[i]).norm() <= link {
+                        ok[j] = true;
+                        stack.push(j);
+                    }
+                    j = next[j];
+                }
+            }
+        }
+    }
+    ok
+}
+
+/// Wall contact elevation and crest tracking; tables `runup` (t [s], z_contact [m],
+/// z_contact_2 [m]) and `crest` (t [s], x_crest [m], eta_crest [m]).
+pub struct RunUpProbe {
+    l0: Real,
+    half_width: Real,
+    runup: ProbeTable,
+    crest: ProbeTable,
+}
+
+impl RunUpProbe {
+    /// A probe for spacing `l0` (m), crest fit over `half_width` (m) either side.
+    pub fn new(l0: Real, half_width: Real) -> Self {
+        Self {
+            l0,
+            half_width,
+            runup: ProbeTable::new(
+                "runup",
+                &[("t", "s"), ("z_contact", "m"), ("z_contact_2", "m")],
+            ),
+            crest: ProbeTable::new("crest", &[("t", "s"), ("x_crest", "m"), ("eta_crest", "m")]),
+        }
+    }
+
+    /// Samples a state (also usable on the initial state, before any step).
+    /// `half_width` (m) is the half-width of the crest fit (see the module doc). Returns
+    /// `[t, z_contact, z_contact_2, x_crest, eta_crest]`.
+    pub fn measure(sim: &Simulation, half_width: Real) -> [Real; 5] {
+        let p = &sim.particles;
+        let l0 = sim.params.l0;
+        let ok = connected_fluid(sim);
+        let idx: Vec<usize> = (0..p.len()).filter(|&i| ok[i]).collect();
+        // Wall contact, 1 and 2 layers.
+        let near: Vec<usize> = idx
+            .iter()
+            .copied()
+            .filter(|&i| LENGTH - p.pos[i].x <= 1.5 * l0)
+            .collect();
+        let band: Vec<usize> = idx
+            .iter()
+            .copied()
+            .filter(|&i| LENGTH - p.pos[i].x <= 2.5 * l0)
+            .collect();
+        let mut z1 = Real::NAN;
+        let mut z2 = Real::NAN;
+        for &i in &near {
+            let r = p.pos[i];
+            let top = r.y + 0.5 * l0;
+            if !(z1 >= top) {
+                z1 = top;
+            }
+            let second = band.iter().any(|&j| {
+                j != i && r.x - p.pos[j].x > 0.5 * l0 && (p.pos[j].y - r.y).abs() <= 0.75 * l0
+            });
+            if second && !(z2 >= top) {
+                z2 = top;
+            }
+        }
+        // Surface elevation in bins of width l0.
+        let nb = (LENGTH / l0).round() as usize;
+        let mut top = vec![Real::NAN; nb];
+        for &i in &idx {
+            let r = p.pos[i];
+            let b = ((r.x / l0).floor().max(0.0) as usize).min(nb - 1);
+            let t = r.y + 0.5 * l0 - DEPTH;
+            if !(top[b] >= t) {
+                top[b] = t;
+            }
+        }
+        // Crest: the highest bin left of `L - CREST_SEARCH_GAP` (the wall bump of the
+        // reflected front is excluded), then a least-squares parabola through the bin tops
+        // within `half_width` of it; its vertex gives the crest position and height.
+        let x_search = LENGTH - CREST_SEARCH_GAP;
+        let bmax = (0..nb)
+            .filter(|&b| top[b].is_finite() && (b as Real + 0.5) * l0 <= x_search)
+            .max_by(|&a, &b| top[a].total_cmp(&top[b]).then(b.cmp(&a)));
+        let (mut xc, mut emax) = (Real::NAN, Real::NAN);
+        if let Some(bm) = bmax {
+            emax = top[bm];
+            xc = (bm as Real + 0.5) * l0;
+            // Recentre the window on the vertex and refit: a window off-centre on a
+            // quantised (stepped) profile pulls the vertex toward the window centre.
+            let mut centre = xc;
+            for _ in 0..4 {
+                let mut m = [[0.0 as Real; 3]; 3];
+                let mut v = [0.0 as Real; 3];
+                let mut used = 0;
+                for (b, &e) in top.iter().enumerate() {
+                    let s = (b as Real + 0.5) * l0 - centre;
+                    if e.is_finite() && s.abs() <= half_width {
+                        let phi = [1.0, s, s * s];
+                        for r in 0..3 {
+                            v[r] += phi[r] * e;
+                            for c in 0..3 {
+                                m[r][c] += phi[r] * phi[c];
+                            }
+                        }
+                        used += 1;
+                    }
+                }
+                if used < 5 {
+                    break;
+                }
+                let Some([c0, c1, c2]) = solve3(m, v) else {
+                    break;
+                };
+                let s = -c1 / (2.0 * c2);
+                if !(c2 < 0.0 && s.abs() <= half_width) {
+                    break;
+                }
+                centre += s;
+                xc = centre;
+                emax = c0 + c1 * s + c2 * s * s;
+                if s.abs() < 1e-3 * l0 {
+                    break;
+                }
+            }
+        }
+        [sim.t, z1, z2, xc, emax]
+    }
+}
+
+impl Probe for RunUpProbe {
+    fn sample(&mut self, sim: &Simulation) {
+        debug_assert!((sim.params.l0 - self.l0).abs() < 1e-12);
+        let [t, z1, z2, xc, e] = Self::measure(sim, self.half_width);
+        self.runup.rows.push(vec![t, z1, z2]);
+        self.crest.rows.push(vec![t, xc, e]);
+    }
+    fn finish(self: Box<Self>) -> Vec<ProbeTable> {
+        vec![self.runup, self.crest]
+    }
+}
