@@ -203,3 +203,58 @@ impl Probe for Diagnostics {
         vec![self.table]
     }
 }
+
+/// Fluid particle snapshots (x, y, u, v, p) at given times, one table per time named
+/// `snapshot_t<t>` (for the paper's field figures: Figs. 5, 6, 10, 13).
+pub struct Snapshots {
+    times: Vec<Real>,
+    next: usize,
+    tables: Vec<ProbeTable>,
+}
+
+impl Snapshots {
+    /// Snapshots at each of `times` (s).
+    pub fn new(times: Vec<Real>) -> Self {
+        Self {
+            times,
+            next: 0,
+            tables: Vec::new(),
+        }
+    }
+}
+
+impl Probe for Snapshots {
+    fn stop_times(&self) -> Vec<Real> {
+        self.times.clone()
+    }
+    fn sample(&mut self, sim: &Simulation) {
+        while self.next < self.times.len() && sim.t >= self.times[self.next] - 1e-9 {
+            let t0 = self.times[self.next];
+            let mut t = ProbeTable::new(
+                &format!("snapshot_t{t0:.2}"),
+                &[
+                    ("x", "m"),
+                    ("y", "m"),
+                    ("u", "m/s"),
+                    ("v", "m/s"),
+                    ("p", "Pa"),
+                ],
+            );
+            let p = &sim.particles;
+            for i in (0..p.len()).filter(|&i| p.kind[i] == ParticleKind::Fluid) {
+                t.rows.push(vec![
+                    p.pos[i].x,
+                    p.pos[i].y,
+                    p.vel[i].x,
+                    p.vel[i].y,
+                    p.pressure[i],
+                ]);
+            }
+            self.tables.push(t);
+            self.next += 1;
+        }
+    }
+    fn finish(self: Box<Self>) -> Vec<ProbeTable> {
+        self.tables
+    }
+}

@@ -182,7 +182,13 @@ impl Case for SolitaryWall {
     }
     fn probes(&self, scene: &Scene) -> Vec<Box<dyn Probe>> {
         let k = self.wave(-scene.params.gravity.y).k();
-        vec![Box::new(RunUpProbe::new(scene.params.l0, CREST_FIT_KX / k))]
+        let mut v: Vec<Box<dyn Probe>> =
+            vec![Box::new(RunUpProbe::new(scene.params.l0, CREST_FIT_KX / k))];
+        // Field snapshots for the paper's Figs. 5 and 6 (H/h = 0.4 only, to keep output small).
+        if (self.h_over_h - 0.40).abs() < 1e-9 {
+            v.push(Box::new(crate::probes::Snapshots::new(vec![0.4, 0.7, 1.0])));
+        }
+        v
     }
     fn metrics(&self, params: &SolverParams, _end: Real, tables: &[ProbeTable]) -> Vec<Metric> {
         let g = -params.gravity.y;

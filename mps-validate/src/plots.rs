@@ -169,3 +169,147 @@ pub fn xy_plot(
     std::fs::rename(&tmp, path)?;
     Ok(())
 }
+
+/// A simple perceptual colour map (blue -> cyan -> yellow -> red) for `s` in [0, 1].
+pub fn colormap(s: f64) -> RGBColor {
+    let s = s.clamp(0.0, 1.0);
+    let stops = [
+        (0.0, (49, 54, 149)),
+        (0.35, (116, 173, 209)),
+        (0.65, (254, 224, 144)),
+        (1.0, (165, 0, 38)),
+    ];
+    for w in stops.windows(2) {
+        let ((a, ca), (b, cb)) = (w[0], w[1]);
+        if s <= b {
+            let f = (s - a) / (b - a);
+            let m = |x: u8, y: u8| (x as f64 + f * (y as f64 - x as f64)).round() as u8;
+            return RGBColor(m(ca.0, cb.0), m(ca.1, cb.1), m(ca.2, cb.2));
+        }
+    }
+    RGBColor(165, 0, 38)
+}
+
+/// Particles at (x, y) coloured by a value in [vmin, vmax]; a colour bar is drawn on the right.
+pub fn field_plot(
+    path: &Path,
+    title: &str,
+    pts: &[(f64, f64, f64)],
+    vmin: f64,
+    vmax: f64,
+    label: &str,
+) -> Result<()> {
+    if pts.is_empty() {
+        return Err(anyhow!("no particles for {title}"));
+    }
+    let (x0, x1) = pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| {
+        (a.0.min(p.0), a.1.max(p.0))
+    });
+    let (y0, y1) = pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| {
+        (a.0.min(p.1), a.1.max(p.1))
+    });
+    let tmp = path.with_extension("svg.tmp");
+    {
+        let root = SVGBackend::new(&tmp, (1000, 420)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+        let (main, bar) = root.split_horizontally(900);
+        let mut chart = ChartBuilder::on(&main)
+            .caption(title, ("sans-serif", 18))
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(55)
+            .build_cartesian_2d(x0 - 0.02..x1 + 0.02, y0 - 0.02..y1 + 0.05)
+            .map_err(|e| anyhow!("{e}"))?;
+        chart
+            .configure_mesh()
+            .x_desc("x [m]")
+            .y_desc("y [m]")
+            .draw()
+            .map_err(|e| anyhow!("{e}"))?;
+        let span = if vmax > vmin { vmax - vmin } else { 1.0 };
+        chart
+            .draw_series(
+                pts.iter()
+                    .map(|&(x, y, v)| Circle::new((x, y), 2, colormap((v - vmin) / span).filled())),
+            )
+            .map_err(|e| anyhow!("{e}"))?;
+        let mut cb = ChartBuilder::on(&bar)
+            .margin_top(40)
+            .margin_bottom(40)
+            .y_label_area_size(60)
+            .caption(label, ("sans-serif", 13))
+            .build_cartesian_2d(0.0..1.0, vmin..vmin + span)
+            .map_err(|e| anyhow!("{e}"))?;
+        cb.configure_mesh()
+            .disable_x_mesh()
+            .disable_x_axis()
+            .draw()
+            .map_err(|e| anyhow!("{e}"))?;
+        let n = 50;
+        cb.draw_series((0..n).map(|k| {
+            let a = vmin + span * k as f64 / n as f64;
+            let b = vmin + span * (k + 1) as f64 / n as f64;
+            Rectangle::new([(0.0, a), (1.0, b)], colormap(k as f64 / n as f64).filled())
+        }))
+        .map_err(|e| anyhow!("{e}"))?;
+        root.present().map_err(|e| anyhow!("{e}"))?;
+    }
+    std::fs::rename(&tmp, path)?;
+    Ok(())
+}
+
+/// Velocity vectors (x, y, u, v), one arrow per particle, `scale` seconds of travel per arrow.
+pub fn vector_plot(
+    path: &Path,
+    title: &str,
+    pts: &[(f64, f64, f64, f64)],
+    scale: f64,
+) -> Result<()> {
+    if pts.is_empty() {
+        return Err(anyhow!("no particles for {title}"));
+    }
+    let (x0, x1) = pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| {
+        (a.0.min(p.0), a.1.max(p.0))
+    });
+    let (y0, y1) = pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| {
+        (a.0.min(p.1), a.1.max(p.1))
+    });
+    let tmp = path.with_extension("svg.tmp");
+    {
+        let root = SVGBackend::new(&tmp, (1000, 420)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                format!("{title} (arrow = {scale} s of travel)"),
+                ("sans-serif", 18),
+            )
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(55)
+            .build_cartesian_2d(x0 - 0.05..x1 + 0.05, y0 - 0.02..y1 + 0.1)
+            .map_err(|e| anyhow!("{e}"))?;
+        chart
+            .configure_mesh()
+            .x_desc("x [m]")
+            .y_desc("y [m]")
+            .draw()
+            .map_err(|e| anyhow!("{e}"))?;
+        chart
+            .draw_series(pts.iter().map(|&(x, y, u, v)| {
+                PathElement::new(
+                    vec![(x, y), (x + scale * u, y + scale * v)],
+                    RGBColor(31, 119, 180).stroke_width(1),
+                )
+            }))
+            .map_err(|e| anyhow!("{e}"))?;
+        chart
+            .draw_series(
+                pts.iter()
+                    .map(|&(x, y, _, _)| Circle::new((x, y), 1, BLACK.filled())),
+            )
+            .map_err(|e| anyhow!("{e}"))?;
+        root.present().map_err(|e| anyhow!("{e}"))?;
+    }
+    std::fs::rename(&tmp, path)?;
+    Ok(())
+}

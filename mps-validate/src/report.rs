@@ -4,12 +4,13 @@
 use crate::cache;
 use crate::doc::{Block, Doc};
 use crate::output::{metrics_csv, probe_csv, write_atomic, MetricRow};
-use crate::plots::{closure_color, xy_plot, Series};
+use crate::plots::{closure_color, field_plot, vector_plot, xy_plot, Series};
 use anyhow::{Context, Result};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 use mps_cases::probes::ProbeTable;
 use mps_cases::{case_by_id, run_case, RunOptions, RunOutput};
 use mps_core::{ClosureSpec, OperatorVariant};
+use plotters::style::RGBColor;
 use rayon::prelude::*;
 use std::path::Path;
 use std::time::Instant;
@@ -127,6 +128,18 @@ pub fn report(out: &Path, res: f64, res_label: &str, end_time: Option<f64>) -> R
             variant: OperatorVariant::HigherOrder,
         });
     }
+    for closure in ClosureSpec::all() {
+        keys.push(RunKey {
+            case: "solitary-wall",
+            closure,
+            variant: OperatorVariant::HigherOrder,
+        });
+    }
+    keys.push(RunKey {
+        case: "solitary-wall-eq30",
+        closure: ClosureSpec::None,
+        variant: OperatorVariant::HigherOrder,
+    });
     let mp = MultiProgress::new();
     let total = mp.add(ProgressBar::new(keys.len() as u64));
     total.set_style(
@@ -167,9 +180,20 @@ pub fn report(out: &Path, res: f64, res_label: &str, end_time: Option<f64>) -> R
             )?;
         }
         rows.extend(rows_of(k, res_label, o));
+        // Sweep-level fit of R/h = a (H/h)^b (only cases that report R_over_h points).
+        let fit = crate::fit::fit_metrics(&o.metrics);
+        rows.extend(rows_of(
+            k,
+            res_label,
+            &RunOutput {
+                metrics: fit,
+                ..Default::default()
+            },
+        ));
     }
     write_atomic(&out.join("metrics.csv"), &metrics_csv(&rows)?)?;
     still_water_figures(out, &runs, res)?;
+    solitary_wall_figures(out, &runs, &rows)?;
     let elapsed = started.elapsed().as_secs_f64();
     let doc = index_doc(&rows, elapsed, res_label);
     write_atomic(&out.join("index.md"), doc.to_markdown().as_bytes())?;
@@ -246,8 +270,186 @@ fn still_water_figures(out: &Path, runs: &[(RunKey, RunOutput)], res_factor: f64
     Ok(())
 }
 
+fn solitary_wall_figures(
+    out: &Path,
+    runs: &[(RunKey, RunOutput)],
+    rows: &[MetricRow],
+) -> Result<()> {
+    use mps_cases::solitary_wall::{EQ32_A, EQ32_B, SWEEP};
+    let mut fig4 = Vec::new();
+    for (k, o) in runs.iter().filter(|(k, _)| k.case == "solitary-wall") {
+        let pts = crate::fit::runup_points(&o.metrics);
+        fig4.push(Series::markers(
+            &format!("MPS, {}", k.closure.slug()),
+            closure_color(k.closure.slug()),
+            pts,
+        ));
+    }
+    let fit_of = |m: &str| {
+        rows.iter()
+            .find(|r| r.case == "solitary-wall" && r.closure == "none" && r.metric.metric == m)
+            .map(|r| r.metric.value)
+    };
+    let (lo, hi) = (SWEEP[0], SWEEP[SWEEP.len() - 1]);
+    let curve = |f: &dyn Fn(f64) -> f64| {
+        (0..=40)
+            .map(|i| lo + (hi - lo) * i as f64 / 40.0)
+            .map(|x| (x, f(x)))
+            .collect::<Vec<_>>()
+    };
+    if let (Some(a), Some(b)) = (fit_of("fit_a"), fit_of("fit_b")) {
+        fig4.push(Series::line(
+            &format!("our fit (none): {a:.3} (H/h)^{b:.3}"),
+            closure_color("none"),
+            curve(&|x| a * x.powf(b)),
+        ));
+    }
+    fig4.push(Series::reference(
+        "paper Eq. 32: 2.862 (H/h)^1.230",
+        curve(&|x| EQ32_A * x.powf(EQ32_B)),
+    ));
+    let mut lin = Series::reference("linear long-wave limit R = 2H", curve(&|x| 2.0 * x));
+    lin.color = RGBColor(127, 127, 127);
+    fig4.push(lin);
+    if !fig4.is_empty() {
+        xy_plot(
+            &out.join("fig4_runup_wall.svg"),
+            "Fig. 4: run-up on a vertical wall (Camfield & Street 1969: reference data missing)",
+            "H/h [-]",
+            "R/h [-]",
+            &fig4,
+        )?;
+    }
+    if let Some((_, o)) = runs
+        .iter()
+        .find(|(k, _)| k.case == "solitary-wall" && k.closure == ClosureSpec::None)
+    {
+        for t in ["0.40", "0.70", "1.00"] {
+            if let Some(tab) = table(o, &format!("snapshot_t{t}_Hh0.40")) {
+                let pts: Vec<(f64, f64, f64)> =
+                    tab.rows.iter().map(|r| (r[0], r[1], r[4])).collect();
+                let pmax = pts.iter().map(|p| p.2).fold(0.0, f64::max);
+                field_plot(
+                    &out.join(format!("fig5_pressure_t{t}.svg")),
+                    &format!("Fig. 5: pressure, H/h = 0.4, t = {t} s"),
+                    &pts,
+                    0.0,
+                    pmax,
+                    "p [Pa]",
+                )?;
+                if t != "0.70" {
+                    let v: Vec<(f64, f64, f64, f64)> =
+                        tab.rows.iter().map(|r| (r[0], r[1], r[2], r[3])).collect();
+                    vector_plot(
+                        &out.join(format!("fig6_velocity_t{t}.svg")),
+                        &format!("Fig. 6: velocity, H/h = 0.4, t = {t} s"),
+                        &v,
+                        0.05,
+                    )?;
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 fn fmt(v: Option<f64>) -> String {
     v.map(|x| format!("{x:.4e}")).unwrap_or_default()
+}
+
+fn solitary_wall_section(d: &mut Doc, rows: &[MetricRow]) {
+    use mps_cases::solitary_wall::SWEEP;
+    d.push(Block::Heading(
+        2,
+        "Solitary-wave run-up on a vertical wall (paper section 5.2, Figs. 4-6, Eq. 32)".into(),
+    ));
+    d.push(Block::Para(
+        "Tank 3 m, h = 0.5 m, l0 = h/14, sweep H/h = 0.30-0.60, continuity-consistent initial velocity (the paper's Eq. 30 \
+         velocity as `solitary-wall-eq30`). R = maximum elevation above still water of the connected fluid within 1.5 l0 of \
+         the right wall (+ l0/2). References: Camfield & Street (1969) measurements: reference data missing \
+         (reference-data/camfield_street_1969/SOURCE.md); the paper's Eq. 32 is its fit to its own MPS results, which it \
+         reports within 4.1% of Camfield & Street (the paper's maximum errors against the experiment: MPS 4.1%, SPH 4.5%, \
+         MAC 4.3%). Our errors below are against Eq. 32, not against the experiment."
+            .into(),
+    ));
+    let mut header = vec!["case".to_string(), "closure".to_string()];
+    header.extend(SWEEP.iter().map(|h| format!("R/h err @{h:.2}")));
+    header.extend(
+        [
+            "max |err|",
+            "max |celerity err|",
+            "fit a [95% CI]",
+            "fit b [95% CI]",
+            "R^2",
+        ]
+        .map(String::from),
+    );
+    let mut keys: Vec<(String, String)> = Vec::new();
+    for r in rows.iter().filter(|r| r.case.starts_with("solitary-wall")) {
+        let k = (r.case.clone(), r.closure.clone());
+        if !keys.contains(&k) {
+            keys.push(k);
+        }
+    }
+    let get = |c: &str, cl: &str, m: &str| {
+        rows.iter()
+            .find(|r| r.case == c && r.closure == cl && r.metric.metric == m)
+            .map(|r| r.metric.clone())
+    };
+    let body = keys
+        .iter()
+        .map(|(c, cl)| {
+            let mut row = vec![c.clone(), cl.clone()];
+            let mut worst: f64 = 0.0;
+            let mut worst_c: f64 = 0.0;
+            for h in SWEEP {
+                let m = get(c, cl, &format!("R_over_h[H/h={h:.2}]"));
+                let e = m.and_then(|m| m.rel_error);
+                if let Some(e) = e {
+                    worst = worst.max(e.abs());
+                }
+                if let Some(ce) = get(c, cl, &format!("celerity_rel_error[H/h={h:.2}]")) {
+                    worst_c = worst_c.max(ce.value.abs());
+                }
+                row.push(
+                    e.map(|e| format!("{:+.1}%", 100.0 * e))
+                        .unwrap_or_else(|| "-".into()),
+                );
+            }
+            row.push(format!("{:.1}%", 100.0 * worst));
+            row.push(format!("{:.1}%", 100.0 * worst_c));
+            let v = |m: &str| get(c, cl, m).map(|m| m.value).unwrap_or(f64::NAN);
+            row.push(format!(
+                "{:.3} [{:.3}, {:.3}]",
+                v("fit_a"),
+                v("fit_a_ci95_low"),
+                v("fit_a_ci95_high")
+            ));
+            row.push(format!(
+                "{:.3} [{:.3}, {:.3}]",
+                v("fit_b"),
+                v("fit_b_ci95_low"),
+                v("fit_b_ci95_high")
+            ));
+            row.push(format!("{:.3}", v("fit_r2")));
+            row
+        })
+        .collect();
+    d.push(Block::Table(header, body));
+    d.push(Block::Para("Paper's Eq. 32: a = 2.862, b = 1.230.".into()));
+    d.push(Block::Figure("fig4_runup_wall.svg".into(), "Fig. 4: R/h against H/h for every closure, our fit, the paper's Eq. 32 and the linear limit R = 2H".into()));
+    for t in ["0.40", "0.70", "1.00"] {
+        d.push(Block::Figure(
+            format!("fig5_pressure_t{t}.svg"),
+            format!("Fig. 5: pressure field, H/h = 0.4, t = {t} s (closure none)"),
+        ));
+    }
+    for t in ["0.40", "1.00"] {
+        d.push(Block::Figure(
+            format!("fig6_velocity_t{t}.svg"),
+            format!("Fig. 6: velocity vectors, H/h = 0.4, t = {t} s (closure none)"),
+        ));
+    }
 }
 
 fn index_doc(rows: &[MetricRow], elapsed: f64, res: &str) -> Doc {
@@ -315,9 +517,9 @@ fn index_doc(rows: &[MetricRow], elapsed: f64, res: &str) -> Doc {
         "fig3_pressure_profile.svg".into(),
         "Fig. 3: pressure along x = 0.1 m at t = 0.2 s against hydrostatics".into(),
     ));
+    solitary_wall_section(&mut d, rows);
     d.push(Block::Heading(2, "Cases not yet implemented".into()));
     d.push(Block::List(vec![
-        "solitary-wall (section 5.2, Figs. 4-6, Eq. 32): in progress. Camfield & Street (1969): reference data missing.".into(),
         "solitary-slope (section 5.3, Figs. 7-10, Eqs. 33-35): not started.".into(),
         "landslide (section 5.4, Figs. 11-13, Table 1): not started. Heinrich (1992): reference data missing.".into(),
     ]));
