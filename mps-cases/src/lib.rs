@@ -6,8 +6,10 @@
 //! shares; it never branches on the turbulence closure (house rule 4).
 
 pub mod geometry;
+pub mod landslide;
 pub mod probes;
 pub mod solitary;
+pub mod solitary_slope;
 pub mod solitary_wall;
 pub mod still_water;
 
@@ -159,6 +161,8 @@ pub fn all_cases() -> Vec<Box<dyn Case>> {
         Box::new(solitary_wall::SolitaryWallSweep {
             velocity: solitary::SolitaryVelocity::PaperEq30,
         }),
+        Box::new(solitary_slope::SolitarySlopeSweep::default()),
+        Box::new(landslide::Landslide::default()),
     ]
 }
 

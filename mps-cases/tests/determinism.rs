@@ -1,6 +1,6 @@
 //! Same input, same output bits, whatever the thread count (house rule; issues 6 and 8).
 
-use mps_cases::{case_by_id, Case};
+use mps_cases::case_by_id;
 use mps_core::{ClosureSpec, OperatorVariant, Simulation};
 
 fn run(threads: usize, closure: ClosureSpec) -> Vec<u64> {

@@ -1,43 +1,13 @@
 //! Criterion benchmarks of the MPS core: neighbour search, PPE assembly + solve, one full
 //! step. The still-water tank (built here without the cases crate) at about 2.6k and 42k
 //! fluid particles (resolution 1 and 4 of the paper's 51 x 51).
+#![allow(missing_docs)] // criterion's macros generate undocumented items
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use mps_core::grid::Neighbours;
-use mps_core::math::Vec2;
-use mps_core::{ParticleKind, ParticleSet, Simulation, SolverParams};
+use mps_core::Simulation;
 
-fn tank(n: i64) -> (ParticleSet, SolverParams) {
-    let l0 = 0.2 / n as f64;
-    let mut p = ParticleSet::new();
-    let layers = 4i64;
-    let site = |i: i64, j: i64| Vec2::new((i as f64 + 0.5) * l0, (j as f64 + 0.5) * l0);
-    for j in -layers..(3 * n / 2) {
-        for i in -layers..(n + layers) {
-            let layer = (-j).max(-i).max(i - n + 1).max(0);
-            if layer == 0 {
-                if j < n {
-                    p.push(site(i, j), Vec2::zeros(), ParticleKind::Fluid);
-                }
-            } else {
-                let k = if layer == 1 {
-                    ParticleKind::Wall
-                } else {
-                    ParticleKind::Dummy
-                };
-                p.push(site(i, j), Vec2::zeros(), k);
-            }
-        }
-    }
-    for i in 0..p.len() {
-        p.pressure[i] = (1000.0 * 9.81 * (0.2 - 0.5 * l0 - p.pos[i].y)).max(0.0);
-    }
-    let params = SolverParams {
-        l0,
-        ..Default::default()
-    };
-    (p, params)
-}
+use mps_core::testing::lattice_tank as tank;
 
 fn bench(c: &mut Criterion) {
     for (label, n) in [("2.6k", 51i64), ("42k", 204)] {

@@ -31,6 +31,7 @@ pub mod operators;
 pub mod particles;
 pub mod ppe;
 pub mod step;
+pub mod testing;
 pub mod turbulence;
 pub mod weight;
 

@@ -396,8 +396,13 @@ impl Simulation {
         // 1. Time step.
         let nu_eff = prm.nu + self.last.closure.max_nu_t;
         let (mut dt, mut limit) = prm.time.dt(l0, u_max, nu_eff);
-        if dt_cap < dt {
-            dt = dt_cap;
+        // Landing on an output time: spread the remaining interval over equal steps when it
+        // is less than four normal steps, instead of a last sliver step. A sliver step makes
+        // the pressure (a Lagrange multiplier scaled by 1/dt) wrong exactly at the sample
+        // time: measured -20% to -30% on the slope bed of the solitary-slope case.
+        if dt_cap < 4.0 * dt {
+            let n = (dt_cap / dt * (1.0 - 1e-12)).ceil().max(1.0);
+            dt = dt_cap / n;
             limit = DtLimit::Output;
         }
         if dt < prm.time.dt_min {

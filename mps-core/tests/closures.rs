@@ -12,7 +12,7 @@ use mps_core::turbulence::{
     ClosureInfo, ClosureSpec, FlowContext, KEpsilon, MixingLength, ShearVelocity, TurbulenceClosure,
 };
 use mps_core::weight::{Radii, Reference, Standard};
-use mps_core::{ParticleKind, ParticleSet, Simulation, SolverParams};
+use mps_core::{ParticleKind, Simulation};
 use nalgebra::Matrix2;
 
 /// A scene for driving a closure by hand: particles, neighbours, lattice references.
@@ -479,40 +479,7 @@ fn poiseuille_start_up() {
     assert!(t > 0.19);
 }
 
-/// A small still-water tank (the pattern of `benches/core.rs`): `n` x `n` fluid, 4 solid layers.
-fn tank(n: i64) -> (ParticleSet, SolverParams) {
-    let l0 = 0.2 / n as Real;
-    let mut p = ParticleSet::new();
-    let layers = 4i64;
-    let site = |i: i64, j: i64| Vec2::new((i as Real + 0.5) * l0, (j as Real + 0.5) * l0);
-    for j in -layers..(3 * n / 2) {
-        for i in -layers..(n + layers) {
-            let layer = (-j).max(-i).max(i - n + 1).max(0);
-            if layer == 0 {
-                if j < n {
-                    p.push(site(i, j), Vec2::zeros(), ParticleKind::Fluid);
-                }
-            } else {
-                let k = if layer == 1 {
-                    ParticleKind::Wall
-                } else {
-                    ParticleKind::Dummy
-                };
-                p.push(site(i, j), Vec2::zeros(), k);
-            }
-        }
-    }
-    for i in 0..p.len() {
-        p.pressure[i] = (1000.0 * 9.81 * (0.2 - 0.5 * l0 - p.pos[i].y)).max(0.0);
-    }
-    (
-        p,
-        SolverParams {
-            l0,
-            ..Default::default()
-        },
-    )
-}
+use mps_core::testing::lattice_tank as tank;
 
 /// `None` and a zero constant eddy viscosity must give bit-identical runs: both write
 /// nu_t = 0.0 exactly and neither asks for the strain rate, so every floating-point

@@ -170,6 +170,17 @@ pub fn xy_plot(
     Ok(())
 }
 
+/// Bounding box `((x0, x1), (y0, y1))` of a point cloud.
+fn extent(pts: impl Iterator<Item = (f64, f64)>) -> ((f64, f64), (f64, f64)) {
+    pts.fold(
+        (
+            (f64::INFINITY, f64::NEG_INFINITY),
+            (f64::INFINITY, f64::NEG_INFINITY),
+        ),
+        |((a, b), (c, d)), (x, y)| ((a.min(x), b.max(x)), (c.min(y), d.max(y))),
+    )
+}
+
 /// A simple perceptual colour map (blue -> cyan -> yellow -> red) for `s` in [0, 1].
 pub fn colormap(s: f64) -> RGBColor {
     let s = s.clamp(0.0, 1.0);
@@ -202,12 +213,7 @@ pub fn field_plot(
     if pts.is_empty() {
         return Err(anyhow!("no particles for {title}"));
     }
-    let (x0, x1) = pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| {
-        (a.0.min(p.0), a.1.max(p.0))
-    });
-    let (y0, y1) = pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| {
-        (a.0.min(p.1), a.1.max(p.1))
-    });
+    let ((x0, x1), (y0, y1)) = extent(pts.iter().map(|p| (p.0, p.1)));
     let tmp = path.with_extension("svg.tmp");
     {
         let root = SVGBackend::new(&tmp, (1000, 420)).into_drawing_area();
@@ -268,12 +274,7 @@ pub fn vector_plot(
     if pts.is_empty() {
         return Err(anyhow!("no particles for {title}"));
     }
-    let (x0, x1) = pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| {
-        (a.0.min(p.0), a.1.max(p.0))
-    });
-    let (y0, y1) = pts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, p| {
-        (a.0.min(p.1), a.1.max(p.1))
-    });
+    let ((x0, x1), (y0, y1)) = extent(pts.iter().map(|p| (p.0, p.1)));
     let tmp = path.with_extension("svg.tmp");
     {
         let root = SVGBackend::new(&tmp, (1000, 420)).into_drawing_area();

@@ -39,16 +39,25 @@ struct RunKey {
     case: &'static str,
     closure: ClosureSpec,
     variant: OperatorVariant,
+    /// Resolution multiplier on top of the report's resolution (2 = the refined twin run).
+    refine: u32,
 }
 
 impl RunKey {
+    fn res_label(&self, res: &str) -> String {
+        if self.refine == 1 {
+            res.to_string()
+        } else {
+            format!("{res}x{}", self.refine)
+        }
+    }
     fn dir_name(&self, res: &str) -> String {
         format!(
             "{}__{}__{}__{}",
             self.case,
             self.closure.slug(),
             self.variant.slug(),
-            res
+            self.res_label(res)
         )
     }
 }
@@ -63,6 +72,7 @@ fn run_cached(
     bar: &ProgressBar,
 ) -> Result<RunOutput> {
     let case = case_by_id(k.case)?;
+    let res = res * k.refine as f64;
     let opts = RunOptions {
         closure: k.closure,
         variant: k.variant,
@@ -101,7 +111,7 @@ fn rows_of(k: &RunKey, res_label: &str, o: &RunOutput) -> Vec<MetricRow> {
             case: k.case.into(),
             closure: k.closure.slug().into(),
             variant: k.variant.slug().into(),
-            resolution: res_label.into(),
+            resolution: k.res_label(res_label),
             metric: m.clone(),
         })
         .collect()
@@ -116,6 +126,7 @@ pub fn report(out: &Path, res: f64, res_label: &str, end_time: Option<f64>) -> R
             case: "still-water",
             closure: ClosureSpec::None,
             variant,
+            refine: 1,
         });
     }
     for closure in ClosureSpec::all()
@@ -126,6 +137,7 @@ pub fn report(out: &Path, res: f64, res_label: &str, end_time: Option<f64>) -> R
             case: "still-water",
             closure,
             variant: OperatorVariant::HigherOrder,
+            refine: 1,
         });
     }
     for closure in ClosureSpec::all() {
@@ -133,12 +145,37 @@ pub fn report(out: &Path, res: f64, res_label: &str, end_time: Option<f64>) -> R
             case: "solitary-wall",
             closure,
             variant: OperatorVariant::HigherOrder,
+            refine: 1,
         });
     }
     keys.push(RunKey {
         case: "solitary-wall-eq30",
         closure: ClosureSpec::None,
         variant: OperatorVariant::HigherOrder,
+        refine: 1,
+    });
+    for closure in ClosureSpec::all() {
+        keys.push(RunKey {
+            case: "solitary-slope",
+            closure,
+            variant: OperatorVariant::HigherOrder,
+            refine: 1,
+        });
+    }
+    for closure in ClosureSpec::all() {
+        keys.push(RunKey {
+            case: "landslide",
+            closure,
+            variant: OperatorVariant::HigherOrder,
+            refine: 1,
+        });
+    }
+    // The refined twin for eta self-convergence (closure none only: one 12k-particle run).
+    keys.push(RunKey {
+        case: "landslide",
+        closure: ClosureSpec::None,
+        variant: OperatorVariant::HigherOrder,
+        refine: 2,
     });
     let mp = MultiProgress::new();
     let total = mp.add(ProgressBar::new(keys.len() as u64));
@@ -192,6 +229,27 @@ pub fn report(out: &Path, res: f64, res_label: &str, end_time: Option<f64>) -> R
         ));
     }
     write_atomic(&out.join("metrics.csv"), &metrics_csv(&rows)?)?;
+    // Landslide self-convergence from the paper-resolution and refined runs (closure none).
+    let coarse = runs
+        .iter()
+        .find(|(k, _)| k.case == "landslide" && k.closure == ClosureSpec::None && k.refine == 1);
+    let fine = runs
+        .iter()
+        .find(|(k, _)| k.case == "landslide" && k.closure == ClosureSpec::None && k.refine == 2);
+    if let (Some((k, c)), Some((_, f))) = (coarse, fine) {
+        let m = mps_cases::landslide::eta_self_convergence(&c.tables, &f.tables);
+        rows.extend(rows_of(
+            k,
+            res_label,
+            &RunOutput {
+                metrics: m,
+                ..Default::default()
+            },
+        ));
+    }
+    write_atomic(&out.join("metrics.csv"), &metrics_csv(&rows)?)?;
+    landslide_figures(out, &runs)?;
+    slope_figures(out, &runs, &rows)?;
     still_water_figures(out, &runs, res)?;
     solitary_wall_figures(out, &runs, &rows)?;
     let elapsed = started.elapsed().as_secs_f64();
@@ -351,6 +409,333 @@ fn solitary_wall_figures(
         }
     }
     Ok(())
+}
+
+const SLOPE_DEPTHS: [f64; 6] = [0.5, 0.6, 0.7, 0.8, 0.9, 1.0];
+
+fn slope_figures(out: &Path, runs: &[(RunKey, RunOutput)], rows: &[MetricRow]) -> Result<()> {
+    let mut fig8 = Vec::new();
+    let mut mueller = Vec::new();
+    for (k, _) in runs.iter().filter(|(k, _)| k.case == "solitary-slope") {
+        let mut pts = Vec::new();
+        for h in SLOPE_DEPTHS {
+            let name = format!("slope_runup_R_over_h[h={h:.2}]");
+            if let Some(r) = rows.iter().find(|r| {
+                r.case == "solitary-slope"
+                    && r.closure == k.closure.slug()
+                    && r.metric.metric == name
+            }) {
+                pts.push((h, r.metric.value));
+                if k.closure == ClosureSpec::None {
+                    if let Some(m) = r.metric.reference {
+                        mueller.push((h, m));
+                    }
+                }
+            }
+        }
+        fig8.push(Series::markers(
+            &format!("MPS, {}", k.closure.slug()),
+            closure_color(k.closure.slug()),
+            pts,
+        ));
+    }
+    if !mueller.is_empty() {
+        fig8.push(Series::reference("Mueller Eq. 33 (L from Eq. 34)", mueller));
+    }
+    if !fig8.is_empty() {
+        xy_plot(
+            &out.join("fig8_runup_slope.svg"),
+            "Fig. 8: run-up on the 45-degree slope, H = 0.2 m",
+            "h [m]",
+            "R/h [-]",
+            &fig8,
+        )?;
+    }
+    let mut fig9 = Vec::new();
+    for (k, o) in runs.iter().filter(|(k, _)| k.case == "solitary-slope") {
+        if let Some(t) = table(o, "toe_profile_h0.50") {
+            let pts: Vec<(f64, f64)> = t
+                .rows
+                .iter()
+                .filter(|r| r[3] == 0.0)
+                .map(|r| (r[2], r[1]))
+                .collect();
+            fig9.push(Series::markers(
+                k.closure.slug(),
+                closure_color(k.closure.slug()),
+                pts,
+            ));
+        }
+    }
+    if let Some(eta) = rows
+        .iter()
+        .find(|r| r.case == "solitary-slope" && r.closure == "none" && r.metric.metric == "toe_eta")
+        .map(|r| r.metric.value)
+    {
+        // Eq. 35 with Kp = 1: P = rho g (eta - z), z measured from the still water level.
+        let (h, rg) = (0.5, 1000.0 * 9.81);
+        fig9.push(Series::reference(
+            "Eq. 35, Kp = 1, simulated eta",
+            vec![(0.0, h + eta), (rg * (h + eta), 0.0)],
+        ));
+    }
+    if !fig9.is_empty() {
+        xy_plot(
+            &out.join("fig9_toe_pressure.svg"),
+            "Fig. 9: pressure at the slope toe, h = 0.5 m (H/h = 0.4), t = 0.5 s",
+            "p [Pa]",
+            "y [m]",
+            &fig9,
+        )?;
+    }
+    if let Some((_, o)) = runs
+        .iter()
+        .find(|(k, _)| k.case == "solitary-slope" && k.closure.slug() == "k-epsilon")
+    {
+        for t in ["0.40", "1.00"] {
+            if let Some(tab) = table(o, &format!("snapshot_t{t}_h0.50")) {
+                let v: Vec<(f64, f64, f64, f64)> =
+                    tab.rows.iter().map(|r| (r[0], r[1], r[2], r[3])).collect();
+                vector_plot(
+                    &out.join(format!("fig10_slope_velocity_t{t}.svg")),
+                    &format!("Fig. 10: velocity, h = 0.5 m, t = {t} s (k-epsilon)"),
+                    &v,
+                    0.05,
+                )?;
+            }
+        }
+    }
+    Ok(())
+}
+
+fn slope_section(d: &mut Doc, rows: &[MetricRow]) {
+    d.push(Block::Heading(
+        2,
+        "Solitary-wave run-up on a 45-degree slope (paper section 5.3, Figs. 7-10, Eqs. 33-35)"
+            .into(),
+    ));
+    d.push(Block::Para(
+        "Channel 3 m, lattice staircase slope (toe at 3 m - l0/2), H = 0.2 m, h = 0.5-1.0 m, l0 = 1/30 m. Run-up against \
+         Mueller's formula (Eq. 33, slope angle in radians, L from Eq. 34); toe pressure at t = 0.5 s for h = 0.5 m against \
+         Eq. 35 with Kp = 1 (the shallow-water limit of linear theory) and the simulated eta at the toe. The paper reports \
+         run-up errors of 5.5% (constant), 10% (mixing length), 3% (k-epsilon) and toe-pressure mean errors of 45%, 21%, 4%."
+            .into(),
+    ));
+    let mut header = vec!["closure".to_string()];
+    header.extend(SLOPE_DEPTHS.iter().map(|h| format!("R err h={h:.1}")));
+    header.extend(
+        [
+            "toe_pressure_mean_rel_error",
+            "paper run-up err",
+            "paper toe err",
+        ]
+        .map(String::from),
+    );
+    let paper = |c: &str| match c {
+        "constant" => ("5.5%", "45%"),
+        "mixing-length" => ("10%", "21%"),
+        "k-epsilon" => ("3%", "4%"),
+        _ => ("-", "-"),
+    };
+    let body = ["none", "constant", "mixing-length", "k-epsilon"]
+        .iter()
+        .map(|cl| {
+            let get = |m: &str| {
+                rows.iter()
+                    .find(|r| {
+                        r.case == "solitary-slope" && r.closure == *cl && r.metric.metric == m
+                    })
+                    .map(|r| r.metric.value)
+            };
+            let mut row = vec![cl.to_string()];
+            for h in SLOPE_DEPTHS {
+                row.push(
+                    get(&format!("slope_runup_rel_error[h={h:.2}]"))
+                        .map(|e| format!("{:+.1}%", 100.0 * e))
+                        .unwrap_or_else(|| "-".into()),
+                );
+            }
+            row.push(
+                get("toe_pressure_mean_rel_error")
+                    .map(|e| format!("{:+.1}%", 100.0 * e))
+                    .unwrap_or_else(|| "-".into()),
+            );
+            let (a, b) = paper(cl);
+            row.push(a.into());
+            row.push(b.into());
+            row
+        })
+        .collect();
+    d.push(Block::Table(header, body));
+    d.push(Block::Figure(
+        "fig8_runup_slope.svg".into(),
+        "Fig. 8: R/h against h for every closure, with Mueller's Eq. 33".into(),
+    ));
+    d.push(Block::Figure(
+        "fig9_toe_pressure.svg".into(),
+        "Fig. 9: pressure at the toe, t = 0.5 s, every closure, with Eq. 35".into(),
+    ));
+    for t in ["0.40", "1.00"] {
+        d.push(Block::Figure(
+            format!("fig10_slope_velocity_t{t}.svg"),
+            format!("Fig. 10: velocity vectors before/after run-up, t = {t} s"),
+        ));
+    }
+}
+
+fn landslide_figures(out: &Path, runs: &[(RunKey, RunOutput)]) -> Result<()> {
+    use mps_cases::landslide::{profile_name, PROFILE_TIMES};
+    for t in PROFILE_TIMES {
+        let mut fig = Vec::new();
+        for (k, o) in runs
+            .iter()
+            .filter(|(k, _)| k.case == "landslide" && k.refine == 1)
+        {
+            if let Some(tab) = table(o, &profile_name(t)) {
+                let pts: Vec<(f64, f64)> = tab.rows.iter().map(|r| (r[0], r[1])).collect();
+                fig.push(Series::line(
+                    k.closure.slug(),
+                    closure_color(k.closure.slug()),
+                    pts,
+                ));
+            }
+        }
+        if !fig.is_empty() {
+            xy_plot(
+                &out.join(format!("fig12_landslide_eta_t{t:.1}.svg")),
+                &format!("Fig. 12: surface elevation at t = {t} s (Heinrich 1992: reference data missing)"),
+                "x [m] (0 = still-water shoreline)",
+                "eta [m]",
+                &fig,
+            )?;
+        }
+    }
+    let field = runs
+        .iter()
+        .find(|(k, _)| k.case == "landslide" && k.refine == 1 && k.closure.slug() == "k-epsilon")
+        .or_else(|| {
+            runs.iter()
+                .find(|(k, _)| k.case == "landslide" && k.refine == 1)
+        });
+    if let Some((k, o)) = field {
+        if let Some(tab) = table(o, "snapshot_t1.00") {
+            let pts: Vec<(f64, f64, f64)> = tab.rows.iter().map(|r| (r[0], r[1], r[4])).collect();
+            let pmax = pts.iter().map(|p| p.2).fold(0.0, f64::max);
+            field_plot(
+                &out.join("fig13_landslide_pressure_t1.0.svg"),
+                &format!("Fig. 13: pressure at t = 1 s ({})", k.closure.slug()),
+                &pts,
+                0.0,
+                pmax,
+                "p [Pa]",
+            )?;
+            let v: Vec<(f64, f64, f64, f64)> =
+                tab.rows.iter().map(|r| (r[0], r[1], r[2], r[3])).collect();
+            vector_plot(
+                &out.join("fig13_landslide_velocity_t1.0.svg"),
+                &format!("Fig. 13: velocity at t = 1 s ({})", k.closure.slug()),
+                &v,
+                0.05,
+            )?;
+        }
+    }
+    Ok(())
+}
+
+fn landslide_section(d: &mut Doc, rows: &[MetricRow]) {
+    d.push(Block::Heading(
+        2,
+        "Landslide-generated wave (paper section 5.4, Figs. 11-13, Table 1)".into(),
+    ));
+    d.push(Block::Para(
+        "Channel 6 m, h = 0.4 m, 45-degree slope, rigid 0.5 m x 0.5 m wedge moved by Eq. 36 along the slope (paper's time \
+         axis; 0.04 s velocity ramp to rest at the bed), water starting at rest (the paper's sentence that Eq. 29 initialised \
+         this case contradicts Heinrich's experiment). Heinrich (1992) measurements: reference data missing \
+         (reference-data/heinrich_1992/SOURCE.md), so eta_rel_error is not computed; the paper's Table 1 errors are shown \
+         beside what we can score: self-convergence of eta(x) between resolution 1 and 2, conservation of the water area, \
+         and the wedge following Eq. 36."
+            .into(),
+    ));
+    let get = |cl: &str, m: &str| {
+        rows.iter()
+            .find(|r| {
+                r.case == "landslide"
+                    && r.closure == cl
+                    && r.metric.metric == m
+                    && !r.resolution.contains('x')
+            })
+            .map(|r| format!("{:.3e}", r.metric.value))
+            .unwrap_or_else(|| "-".into())
+    };
+    let header = [
+        "closure",
+        "volume_change_rel",
+        "wedge_position_error_max [m]",
+        "eta_self_convergence_rel t=0.6/1.0/1.5",
+        "steps",
+        "wall_time_s",
+        "failed_at_s",
+    ]
+    .map(String::from)
+    .to_vec();
+    let body = ["none", "constant", "mixing-length", "k-epsilon"]
+        .iter()
+        .map(|cl| {
+            vec![
+                cl.to_string(),
+                get(cl, "volume_change_rel"),
+                get(cl, "wedge_position_error_max"),
+                ["0.6", "1.0", "1.5"]
+                    .iter()
+                    .map(|t| get(cl, &format!("eta_self_convergence_rel[t={t}]")))
+                    .collect::<Vec<_>>()
+                    .join(" / "),
+                get(cl, "steps"),
+                get(cl, "wall_time_s"),
+                get(cl, "failed_at_s"),
+            ]
+        })
+        .collect();
+    d.push(Block::Table(header, body));
+    d.push(Block::Para("Table 1 of the paper (water-surface error against Heinrich 1992) beside ours (not computable: reference data missing):".into()));
+    d.push(Block::Table(
+        [
+            "time (s)",
+            "paper: constant",
+            "paper: mixing length",
+            "paper: k-epsilon",
+            "ours",
+        ]
+        .map(String::from)
+        .to_vec(),
+        vec![
+            ["0.6", "4%", "4.3%", "1.6%", "reference data missing"]
+                .map(String::from)
+                .to_vec(),
+            ["1.0", "5%", "4.9%", "3.5%", "reference data missing"]
+                .map(String::from)
+                .to_vec(),
+            ["1.5", "6.8%", "6.7%", "4.3%", "reference data missing"]
+                .map(String::from)
+                .to_vec(),
+        ],
+    ));
+    for t in ["0.6", "1.0", "1.5"] {
+        d.push(Block::Figure(
+            format!("fig12_landslide_eta_t{t}.svg"),
+            format!(
+                "Fig. 12: eta(x) at t = {t} s for every closure (method A, number-density profile)"
+            ),
+        ));
+    }
+    d.push(Block::Figure(
+        "fig13_landslide_pressure_t1.0.svg".into(),
+        "Fig. 13: pressure at t = 1 s (k-epsilon)".into(),
+    ));
+    d.push(Block::Figure(
+        "fig13_landslide_velocity_t1.0.svg".into(),
+        "Fig. 13: velocity at t = 1 s (k-epsilon)".into(),
+    ));
 }
 
 fn fmt(v: Option<f64>) -> String {
@@ -518,11 +903,9 @@ fn index_doc(rows: &[MetricRow], elapsed: f64, res: &str) -> Doc {
         "Fig. 3: pressure along x = 0.1 m at t = 0.2 s against hydrostatics".into(),
     ));
     solitary_wall_section(&mut d, rows);
-    d.push(Block::Heading(2, "Cases not yet implemented".into()));
-    d.push(Block::List(vec![
-        "solitary-slope (section 5.3, Figs. 7-10, Eqs. 33-35): not started.".into(),
-        "landslide (section 5.4, Figs. 11-13, Table 1): not started. Heinrich (1992): reference data missing.".into(),
-    ]));
+    slope_section(&mut d, rows);
+    landslide_section(&mut d, rows);
+
     d.push(Block::Heading(
         2,
         "Deviations from the printed paper".into(),

@@ -1,0 +1,890 @@
+//! Solitary-wave (tsunami) run-up on a 45-degree slope (paper section 5.3, Eqs. 29, 30, 33-35,
+//! Figs. 7-10).
+//!
+//! A flat channel 3 m long ends at the toe of an impermeable 45-degree slope. Wave height
+//! H = 0.2 m, still depth h = 0.5, 0.6, ..., 1.0 m (H/h = 0.4 ... 0.2), one run per depth
+//! ([`SolitarySlopeSweep`], CLI case `solitary-slope`; [`SolitarySlope`] is one member, metric
+//! suffix `[h=0.50]`).
+//!
+//! * **Resolution.** The paper's spacing is 0.033 m (~2500 particles on average). We take
+//!   `l0 = 1/30 m = 0.0333 m`, which divides every depth (h = 0.5 ... 1.0 m is 15 ... 30 rows)
+//!   and the 3 m channel (90 columns). `--resolution F` uses `l0 = 0.1 m / round(3 F)`, so
+//!   every h stays a whole number of rows. Fluid particles: ~1770 (h = 0.5) ... ~3700
+//!   (h = 1.0), ~2700 on average.
+//! * **Geometry** ([`SlopeChannel`]: left wall, bed and slope up to 2 m above the bed, one
+//!   wall layer and `solid_layers(re_max)` - 1 dummy layers, all on the lattice). The slope is a
+//!   lattice-aligned staircase: the wall layer is the lattice diagonal of sites sharing an
+//!   edge with the fluid region `{y > 0, y > x - x_toe}`, dummy diagonals behind it; with the
+//!   half-spacing convention of the bed (wall centres `l0/2` outside the surface) the physical
+//!   slope surface is `y = x - x_toe` with **`x_toe = 3 m - l0/2`** (2.983 m): a 45-degree
+//!   line midway between the wall and the first fluid diagonal must pass `l0/2` off the lattice
+//!   columns, so the toe sits half a spacing before the nominal 3 m. The toe column of fluid
+//!   particles is centred on `x_toe`. Every fluid particle of the initial lattice next to the
+//!   bed, the slope or the toe corner sees the interior n0 (tests); the still-water run over
+//!   the slope ([`SolitarySlope::still_water`]) measures the staircase's effect on the flow.
+//! * **Wave.** Eq. 29 `eta = H sech^2(k (x - x0))`, `k = sqrt(3 H / (4 h^3))`, crest at
+//!   `x0 = 1.2 m` for every h (as in the solitary-wall case, so the h = 0.5 m run starts from the
+//!   same wave as the wall case's H/h = 0.40 run). The wave is long compared with the channel:
+//!   `eta/H` at the left wall is 0.25, 0.42, 0.56, 0.67, 0.75, 0.81 and at the toe 0.08, 0.19,
+//!   0.32, 0.44, 0.55, 0.64 for h = 0.5 ... 1.0 (the paper's set-up has the same limitation).
+//!   Velocity: [`SolitaryVelocity::Consistent`] by default (numerics guide F4); the paper's
+//!   Eq. 30 is [`SolitaryVelocity::PaperEq30`]. Fluid fills the lattice sites of the fluid
+//!   region below `h + eta(x)` ([`fill_solitary`], then the sites inside the slope are
+//!   dropped; the particles over the slope keep the flat-bed wave velocity). Initial pressure
+//!   hydrostatic below the highest centre of each column ([`hydrostatic_pressure_columns`],
+//!   also on the submerged slope walls).
+//! * **Time step.** dt_max = 0.003 s (the paper's), Cr = 0.2, `wave_speed = sqrt(g (h + H))`
+//!   (the wave limit is 0.0035-0.0046 s, so 0.003 s binds until the run-up jet does).
+//! * **End time** 2.0 s (`slope_t_runup_max` is reported so this can be checked).
+//!
+//! Measurements:
+//! * **Run-up** (table `runup`, probe [`SlopeProbe`]; numerics guide 6, paper Fig. 8). At every
+//!   step: the connected fluid ([`connected_fluid`]: flood fill from the deepest fluid
+//!   particle through links `<= 1.5 l0`, `n_i >= 0.5 n0`); of these, the particles over the
+//!   slope (`x_i > x_toe`) whose centre lies within 1.5 l0 (normal distance) of the slope
+//!   surface `y = x - x_toe`; the highest of them is the contact particle and its top is the
+//!   contact elevation, `z_contact = y_i + l0/2` (the wall case's convention; the particle's
+//!   cell top, where the film surface meets the slope). At rest the contact particles are the
+//!   top-row particles of the first two fluid diagonals (normal distances 0.35 and 1.06 l0),
+//!   so `z_contact = h` exactly. (The guide's vertical projection of the shoreline particle
+//!   onto the bed, `x_i - x_toe`, gives `h - l0` at rest on this staircase, so it is not used.)
+//!   `z_contact_2` requires a second film layer: another connected particle more than 0.5 l0
+//!   farther from the slope (within 2.5 l0 of it) and within 0.75 l0 along it. **Run-up `R = max_t z_contact - h`**, vertical, against Mueller's
+//!   Eq. 33 with `beta = pi/4` and Eq. 34's L ([`mueller_r_over_h`], [`wavelength_eq34`]).
+//! * **Toe pressure** (h = 0.5 m, H/h = 0.4; paper Fig. 9, "x = 3 m, t = 0.5 s"). Table
+//!   `toe_profile`: the fluid particles of the toe column `|x_i - x_toe| < l0/2` and the bed wall
+//!   particle under it at the first step ending at or after t = 0.5 s (t = 0.501 s at
+//!   dt = 0.003 s); table `toe_bed_pressure`: that bed particle over time. No probe of this case
+//!   asks for stop times: a step shortened to land on 0.5 s gives a wrong PPE pressure (measured
+//!   at half the paper resolution: 2.5 kPa at the toe bed after a 1 ms step, against 6-8 kPa on
+//!   the regular 3 ms steps around it), so the profile and the snapshots take the next regular
+//!   step instead (at most one dt late).
+//!   Reference Eq. 35 `P = rho g (eta Kp - z)`, z upward from still water. **Kp = 1**: linear
+//!   wave theory gives `Kp = cosh k(h + z)/cosh kh` (Dean & Dalrymple, Water Wave Mechanics,
+//!   eq. 4.16; the paper's ref. 43), which tends to 1 in shallow water (kh -> 0): long-wave
+//!   (hydrostatic) pressure under the local surface, the consistent choice for a solitary wave,
+//!   a shallow-water wave. (With the sech^2 wave number k = 1.095 1/m, kh = 0.55 and the cosh
+//!   ratio would be 0.87 at the bed; reported as `toe_pressure_mean_rel_error_kp_cosh`.)
+//!   **eta from the simulated surface**: the highest connected fluid centre in the toe column at
+//!   t = 0.5 s, minus h, i.e. the PPE's Dirichlet level (P = 0 at surface-particle centres),
+//!   the convention of the still-water reference, so Eq. 35 is exact (bias-free) on still
+//!   water. The simulated surface and not the flat-bed solitary profile, because at the toe the
+//!   incident wave is already superposed on its reflection from the slope, and because Eq. 35
+//!   tests the pressure-depth relation, not the propagation (the undisturbed-profile value is
+//!   reported as `toe_eta_solitary_profile`). `toe_pressure_mean_rel_error` is the mean of
+//!   `(P_i - P_ref,i)/P_ref,i` over the profile points at least one spacing below the
+//!   Dirichlet level (the surface particle has P = P_ref = 0) and the bed wall particle.
+//!   Because a single instant of MPS pressure is noisy (+-15 % step to step at the bed),
+//!   `toe_bed_pressure_window_rel_error` also compares the bed particle's pressure, averaged
+//!   over 0.45-0.55 s, with Eq. 35 averaged over the same steps (eta of each step).
+//! * **Snapshots** (h = 0.5 m only; paper Figs. 7 and 10): tables `snapshot_t0.40`,
+//!   `snapshot_t0.70`, `snapshot_t1.00` with t (the actual sample time, the first step ending
+//!   at or after the nominal one), x, y, u, v, p of every fluid particle.
+//! * **Still water over the slope** ([`SolitarySlope::still_water`], not registered; tests):
+//!   max fluid speed (everywhere and within 3 l0 of the slope), the toe bed pressure against
+//!   `rho g h`, and the slope-wall and near-slope fluid pressures against hydrostatics.
+
+use crate::geometry::{solid_layers, SlopeChannel};
+use crate::probes::{ColumnProfile, Probe, ProbeTable, WallPressure};
+use crate::solitary::{
+    fill_solitary, hydrostatic_pressure_columns, SolitaryVelocity, SolitaryWave,
+};
+use crate::solitary_wall::connected_fluid;
+use crate::{Case, CaseError, Metric, Scene};
+use mps_core::clock::DtLimit;
+use mps_core::math::{Real, Vec2};
+use mps_core::{ParticleKind, ParticleSet, Simulation, SolverParams};
+
+/// Nominal length of the flat channel (m); the toe is at `CHANNEL_LENGTH - l0/2`.
+pub const CHANNEL_LENGTH: Real = 3.0;
+/// Wave height H (m).
+pub const WAVE_HEIGHT: Real = 0.2;
+/// The sweep of still-water depths h (m).
+pub const SWEEP: [Real; 6] = [0.5, 0.6, 0.7, 0.8, 0.9, 1.0];
+/// Initial crest position x0 (m) from the left wall.
+pub const X0: Real = 1.2;
+/// Height of the left wall and of the slope top above the bed (m).
+pub const WALL_HEIGHT: Real = 2.0;
+/// Slope angle beta (rad), 45 degrees.
+pub const BETA: Real = std::f64::consts::FRAC_PI_4;
+/// Default end time (s).
+pub const END_TIME: Real = 2.0;
+/// Time of the toe pressure profile (s), paper Fig. 9.
+pub const T_TOE: Real = 0.5;
+/// Depth of the run with the toe pressure and the snapshots (m), H/h = 0.4.
+pub const TOE_DEPTH: Real = 0.5;
+/// Snapshot times (s), paper Figs. 5/10 style.
+pub const SNAPSHOT_TIMES: [Real; 3] = [0.4, 0.7, 1.0];
+/// Contact band: normal distance from the slope surface, in l0.
+pub const CONTACT_BAND: Real = 1.5;
+/// Dynamic pressure coefficient of Eq. 35 (shallow-water limit of linear theory).
+pub const KP: Real = 1.0;
+/// Source label of the Mueller reference.
+pub const EQ33_SOURCE: &str = "Mueller (paper Eq. 33, L from Eq. 34, beta = 45 deg)";
+/// Source label of the toe pressure reference.
+pub const EQ35_SOURCE: &str =
+    "paper Eq. 35 P = rho g (eta Kp - z), Kp = 1 (shallow water), eta = simulated Dirichlet level";
+
+/// Lattice cells per 0.1 m at resolution factor `resolution` (3 at the paper's).
+fn cells_per_decimetre(resolution: Real) -> Result<i64, CaseError> {
+    let n = (3.0 * resolution).round() as i64;
+    if n < 1 {
+        return Err(CaseError::InvalidOption(format!(
+            "resolution {resolution} gives a spacing above 0.1 m"
+        )));
+    }
+    Ok(n)
+}
+
+/// Metric key `name[h=0.50]`.
+pub fn key(name: &str, depth: Real) -> String {
+    format!("{name}[h={depth:.2}]")
+}
+
+/// Eq. 34: solitary wavelength `L = 2.12 h sqrt(h/H)` (m). (It is `atanh(0.95)/k`: from the
+/// crest to where 95 % of one half's area is contained, `2.12 = atanh(0.95) sqrt(4/3)`.)
+pub fn wavelength_eq34(depth: Real, height: Real) -> Real {
+    2.12 * depth * (depth / height).sqrt()
+}
+
+/// Mueller's Eq. 33: `R/h = 1.25 (pi/(2 beta))^0.2 (H/h)^1.25 (H/L)^-0.15`, beta in rad, L from
+/// Eq. 34.
+pub fn mueller_r_over_h(depth: Real, height: Real, beta: Real) -> Real {
+    let l = wavelength_eq34(depth, height);
+    1.25 * (std::f64::consts::PI / (2.0 * beta)).powf(0.2)
+        * (height / depth).powf(1.25)
+        * (height / l).powf(-0.15)
+}
+
+/// One run: a solitary wave of height `height` on still depth `depth` (`height = 0`: still
+/// water over the slope, [`SolitarySlope::still_water`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SolitarySlope {
+    /// Still-water depth h (m).
+    pub depth: Real,
+    /// Wave height H (m); 0 for still water.
+    pub height: Real,
+    /// Initial velocity field.
+    pub velocity: SolitaryVelocity,
+}
+
+impl SolitarySlope {
+    /// The sweep member at depth `depth` (H = 0.2 m, default velocity).
+    pub fn member(depth: Real) -> Self {
+        Self {
+            depth,
+            height: WAVE_HEIGHT,
+            velocity: SolitaryVelocity::default(),
+        }
+    }
+
+    /// Still water of depth `depth` over the slope (the staircase check; not registered).
+    pub fn still_water(depth: Real) -> Self {
+        Self {
+            depth,
+            height: 0.0,
+            velocity: SolitaryVelocity::default(),
+        }
+    }
+
+    /// Whether this is the still-water check.
+    pub fn is_still(&self) -> bool {
+        self.height == 0.0
+    }
+
+    /// The wave of this run.
+    pub fn wave(&self, g: Real) -> SolitaryWave {
+        SolitaryWave {
+            depth: self.depth,
+            height: self.height,
+            x0: X0,
+            g,
+        }
+    }
+
+    /// Spacing (m) at resolution factor `resolution`.
+    pub fn spacing(resolution: Real) -> Result<Real, CaseError> {
+        Ok(0.1 / cells_per_decimetre(resolution)? as Real)
+    }
+
+    /// The channel geometry at spacing `l0` and `layers` solid layers.
+    pub fn channel(l0: Real, layers: i64) -> SlopeChannel {
+        SlopeChannel {
+            toe_col: (CHANNEL_LENGTH / l0).round() as i64,
+            ny_top: (WALL_HEIGHT / l0).round() as i64,
+            layers,
+        }
+    }
+
+    /// Whether this member records the toe pressure and the snapshots.
+    fn is_toe_run(&self) -> bool {
+        !self.is_still() && (self.depth - TOE_DEPTH).abs() < 1e-9
+    }
+}
+
+impl Case for SolitarySlope {
+    fn id(&self) -> &'static str {
+        if self.is_still() {
+            "solitary-slope-still"
+        } else {
+            "solitary-slope-member"
+        }
+    }
+    fn title(&self) -> &'static str {
+        "Solitary-wave run-up on a 45-degree slope (paper section 5.3), one depth"
+    }
+    fn build(&self, resolution: Real) -> Result<Scene, CaseError> {
+        if !(self.height >= 0.0 && self.depth > 0.0 && self.height < 0.8 * self.depth) {
+            return Err(CaseError::InvalidOption(format!(
+                "H = {} m, h = {} m: need h > 0 and 0 <= H/h < 0.8",
+                self.height, self.depth
+            )));
+        }
+        let l0 = Self::spacing(resolution)?;
+        let rows = (self.depth / l0).round() as i64;
+        if rows < 4 {
+            return Err(CaseError::InvalidOption(format!(
+                "resolution {resolution} gives fewer than 4 particle rows in h = {} m",
+                self.depth
+            )));
+        }
+        let mut params = SolverParams {
+            l0,
+            ..Default::default()
+        };
+        let g = -params.gravity.y;
+        let wave = self.wave(g);
+        let layers = solid_layers(params.radii.laplacian.max(params.radii.number_density));
+        let ch = Self::channel(l0, layers);
+        let mut p = ParticleSet::new();
+        ch.build(l0, &mut p);
+        // The flat-bed wave over every column up to the slope top, then the sites inside the
+        // slope dropped.
+        let nx = ch.toe_col + ch.ny_top;
+        let mut w = ParticleSet::new();
+        let top = fill_solitary(&mut w, l0, nx, &wave, self.velocity);
+        for k in 0..w.len() {
+            let r = w.pos[k] / l0;
+            let (i, j) = ((r.x - 0.5).round() as i64, (r.y - 0.5).round() as i64);
+            if ch.is_fluid_site(i, j) {
+                p.push(w.pos[k], w.vel[k], ParticleKind::Fluid);
+            }
+        }
+        hydrostatic_pressure_columns(&mut p, params.rho, g, l0, &top);
+        let pad = (layers as Real + 2.0) * l0;
+        params.domain_min = Vec2::new(-pad, -pad);
+        params.domain_max = Vec2::new(ch.x_toe(l0) + WALL_HEIGHT + pad, 2.0 * WALL_HEIGHT);
+        params.time.dt_max = 0.003;
+        params.time.wave_speed = wave.celerity();
+        Ok(Scene {
+            particles: p,
+            params,
+            bodies: Vec::new(),
+            end_time: if self.is_still() { 1.0 } else { END_TIME },
+        })
+    }
+    fn probes(&self, scene: &Scene) -> Vec<Box<dyn Probe>> {
+        let l0 = scene.params.l0;
+        let layers = solid_layers(
+            scene
+                .params
+                .radii
+                .laplacian
+                .max(scene.params.radii.number_density),
+        );
+        let ch = Self::channel(l0, layers);
+        let x_toe = ch.x_toe(l0);
+        let mut v: Vec<Box<dyn Probe>> = vec![
+            Box::new(SlopeProbe::new(ch, l0, self.depth)),
+            Box::new(WallPressure::new("toe_bed_pressure", x_toe, -0.5 * l0)),
+        ];
+        if self.is_toe_run() {
+            v.push(Box::new(NoStops(ColumnProfile::new(
+                "toe_profile",
+                x_toe,
+                vec![T_TOE],
+            ))));
+            v.push(Box::new(Snapshots::new(&SNAPSHOT_TIMES)));
+        }
+        if self.is_still() {
+            v.push(Box::new(SlopeHydrostatics::new(ch, l0)));
+        }
+        v
+    }
+    fn metrics(&self, params: &SolverParams, end: Real, tables: &[ProbeTable]) -> Vec<Metric> {
+        if self.is_still() {
+            return self.still_metrics(params, end, tables);
+        }
+        let g = -params.gravity.y;
+        let h = self.depth;
+        let l0 = params.l0;
+        let rho_g = params.rho * g;
+        let mut out = Vec::new();
+        let runup = tables.iter().find(|t| t.name == "runup");
+        if let Some(t) = runup {
+            let time = t.column("t").unwrap_or_default();
+            let reference = mueller_r_over_h(h, self.height, BETA);
+            for (col, name) in [
+                ("z_contact", "slope_runup_R_over_h"),
+                ("z_contact_2", "slope_runup_R_over_h_2layers"),
+            ] {
+                let z = t.column(col).unwrap_or_default();
+                let Some((k, zmax)) = argmax(&z) else {
+                    continue;
+                };
+                let r = (zmax - h) / h;
+                let m = Metric::against(&key(name, h), r, reference, "1", EQ33_SOURCE);
+                if name == "slope_runup_R_over_h" {
+                    out.push(Metric::plain(
+                        &key("slope_runup_rel_error", h),
+                        m.rel_error.unwrap_or(Real::NAN),
+                        "1",
+                        EQ33_SOURCE,
+                    ));
+                    out.push(Metric::plain(
+                        &key("slope_t_runup_max", h),
+                        time[k],
+                        "s",
+                        "time of the maximum contact elevation (1 layer)",
+                    ));
+                }
+                if name == "slope_runup_R_over_h" {
+                    out.push(Metric::against(
+                        &key("slope_runup_R_over_h_synolakis_ref", h),
+                        r,
+                        2.831 * (1.0 / BETA.tan()).sqrt() * (self.height / h).powf(1.25),
+                        "1",
+                        "context only: Synolakis (1987) non-breaking run-up law \
+                         2.831 sqrt(cot beta) (H/h)^1.25 (mild slopes; cited from memory)",
+                    ));
+                }
+                out.push(m);
+            }
+        }
+        let profile = tables.iter().find(|t| t.name == "toe_profile");
+        if let (Some(prof), Some(run)) = (profile, runup) {
+            let time = run.column("t").unwrap_or_default();
+            let eta_col = run.column("eta_toe").unwrap_or_default();
+            let eta = time
+                .iter()
+                .zip(&eta_col)
+                .find(|(t, _)| **t >= T_TOE - 1e-9)
+                .map(|(_, e)| *e);
+            if let Some(eta) = eta.filter(|e| e.is_finite()) {
+                let y = prof.column("y").unwrap_or_default();
+                let p = prof.column("p").unwrap_or_default();
+                let kind = prof.column("kind").unwrap_or_default();
+                let wave = self.wave(g);
+                let k = wave.k();
+                let mut errs = Vec::new();
+                let mut errs_cosh = Vec::new();
+                let mut bed = None;
+                for ((&y, &p), &kind) in y.iter().zip(&p).zip(&kind) {
+                    let z = y - h;
+                    let p_ref = rho_g * (eta * KP - z);
+                    let kp_cosh = (k * (h + z).max(0.0)).cosh() / (k * h).cosh();
+                    let p_cosh = rho_g * (eta * kp_cosh - z);
+                    let use_it = kind != 0.0 || p_ref >= rho_g * l0 * (1.0 - 1e-9);
+                    if use_it {
+                        errs.push((p - p_ref) / p_ref);
+                        errs_cosh.push((p - p_cosh) / p_cosh);
+                    }
+                    if kind != 0.0 {
+                        bed = Some((p, p_ref));
+                    }
+                }
+                if !errs.is_empty() {
+                    out.push(Metric::plain(
+                        "toe_pressure_mean_rel_error",
+                        mean(&errs),
+                        "1",
+                        EQ35_SOURCE,
+                    ));
+                    out.push(Metric::plain(
+                        "toe_pressure_mean_abs_rel_error",
+                        errs.iter().map(|e| e.abs()).sum::<Real>() / errs.len() as Real,
+                        "1",
+                        EQ35_SOURCE,
+                    ));
+                    out.push(Metric::plain(
+                        "toe_pressure_mean_rel_error_kp_cosh",
+                        mean(&errs_cosh),
+                        "1",
+                        "Eq. 35 with Kp = cosh k(h+z)/cosh kh, k of Eq. 29 (linear theory)",
+                    ));
+                    out.push(Metric::plain(
+                        "toe_pressure_points",
+                        errs.len() as Real,
+                        "1",
+                        "profile points of toe_pressure_mean_rel_error",
+                    ));
+                }
+                if let Some((p, p_ref)) = bed {
+                    out.push(Metric::against(
+                        "toe_bed_pressure",
+                        p,
+                        p_ref,
+                        "Pa",
+                        EQ35_SOURCE,
+                    ));
+                }
+                if let Some(bed) = tables.iter().find(|t| t.name == "toe_bed_pressure") {
+                    let tb = bed.column("t").unwrap_or_default();
+                    let pb = bed.column("p").unwrap_or_default();
+                    let yb = bed.column("y").unwrap_or_default();
+                    let (mut sp, mut sr, mut n) = (0.0, 0.0, 0usize);
+                    for (k, &t) in tb.iter().enumerate() {
+                        let e = time
+                            .iter()
+                            .position(|&x| (x - t).abs() < 1e-12)
+                            .map(|j| eta_col[j]);
+                        if let Some(e) = e.filter(|e| e.is_finite()) {
+                            if (T_TOE - 0.05..=T_TOE + 0.05).contains(&t) {
+                                sp += pb[k];
+                                sr += rho_g * (e * KP - (yb[k] - h));
+                                n += 1;
+                            }
+                        }
+                    }
+                    if n > 0 {
+                        let m = Metric::against(
+                            "toe_bed_pressure_window",
+                            sp / n as Real,
+                            sr / n as Real,
+                            "Pa",
+                            "mean over 0.45-0.55 s of the toe bed pressure against Eq. 35 (Kp = 1)",
+                        );
+                        out.push(Metric::plain(
+                            "toe_bed_pressure_window_rel_error",
+                            m.rel_error.unwrap_or(Real::NAN),
+                            "1",
+                            "mean over 0.45-0.55 s of the toe bed pressure against Eq. 35 (Kp = 1)",
+                        ));
+                        out.push(m);
+                    }
+                }
+                out.push(Metric::plain(
+                    "toe_eta",
+                    eta,
+                    "m",
+                    "simulated Dirichlet level at the toe at the t = 0.5 s sample, minus h",
+                ));
+                let x_toe = Self::channel(l0, 1).x_toe(l0);
+                let undisturbed = SolitaryWave {
+                    x0: X0 + wave.celerity() * T_TOE,
+                    ..wave
+                };
+                out.push(Metric::plain(
+                    "toe_eta_solitary_profile",
+                    undisturbed.eta(x_toe),
+                    "m",
+                    "Eq. 29 translated at sqrt(g (h + H)) to t = 0.5 s (flat bed, no reflection)",
+                ));
+            }
+        }
+        out
+    }
+}
+
+impl SolitarySlope {
+    fn still_metrics(
+        &self,
+        params: &SolverParams,
+        end: Real,
+        tables: &[ProbeTable],
+    ) -> Vec<Metric> {
+        let g = -params.gravity.y;
+        let rho_g = params.rho * g;
+        let h = self.depth;
+        let src = "hydrostatics rho g (y_s - y), y_s = h - l0/2 (P = 0 at surface centres)";
+        let mut out = Vec::new();
+        if let Some(d) = tables.iter().find(|t| t.name == "diagnostics") {
+            let v = d.column("max_speed").unwrap_or_default();
+            out.push(Metric::against(
+                "still_max_speed_end",
+                v.last().copied().unwrap_or(Real::NAN),
+                1e-2 * (g * h).sqrt(),
+                "m/s",
+                "bound 1e-2 sqrt(g h) (still-water acceptance)",
+            ));
+            out.push(Metric::plain(
+                "still_max_speed_max",
+                v.iter().copied().fold(0.0, Real::max),
+                "m/s",
+                "largest fluid speed over the run",
+            ));
+        }
+        if let Some(bed) = tables.iter().find(|t| t.name == "toe_bed_pressure") {
+            let t = bed.column("t").unwrap_or_default();
+            let p = bed.column("p").unwrap_or_default();
+            let w: Vec<Real> = t
+                .iter()
+                .zip(&p)
+                .filter(|(t, _)| **t >= (0.1 as Real).min(0.5 * end))
+                .map(|(_, p)| *p)
+                .collect();
+            if !w.is_empty() {
+                let m = Metric::against(
+                    "still_toe_bed_pressure_mean",
+                    mean(&w),
+                    rho_g * h,
+                    "Pa",
+                    src,
+                );
+                out.push(Metric::plain(
+                    "still_toe_bed_pressure_mean_rel_error",
+                    m.rel_error.unwrap_or(Real::NAN),
+                    "1",
+                    src,
+                ));
+                out.push(m);
+            }
+        }
+        if let Some(b) = tables.iter().find(|t| t.name == "slope_band_speed") {
+            let v = b.column("max_speed").unwrap_or_default();
+            out.push(Metric::plain(
+                "still_slope_band_max_speed",
+                v.iter().copied().fold(0.0, Real::max),
+                "m/s",
+                "largest speed of fluid within 3 l0 of the slope over the run",
+            ));
+        }
+        if let Some(s) = tables.iter().find(|t| t.name == "slope_hydrostatics") {
+            let kind = s.column("kind").unwrap_or_default();
+            let e = s.column("p_rel_error").unwrap_or_default();
+            for (k, name) in [(1.0, "still_slope_wall"), (0.0, "still_slope_fluid")] {
+                let v: Vec<Real> = kind
+                    .iter()
+                    .zip(&e)
+                    .filter(|(kk, _)| **kk == k)
+                    .map(|(_, e)| *e)
+                    .collect();
+                if v.is_empty() {
+                    continue;
+                }
+                let rms = (v.iter().map(|x| x * x).sum::<Real>() / v.len() as Real).sqrt();
+                out.push(Metric::plain(
+                    &format!("{name}_pressure_rms_rel_error"),
+                    rms,
+                    "1",
+                    "(P - rho g (y_s - y))/(rho g h) over the slope band at the end time",
+                ));
+                out.push(Metric::plain(
+                    &format!("{name}_pressure_mean_rel_error"),
+                    mean(&v),
+                    "1",
+                    "(P - rho g (y_s - y))/(rho g h) over the slope band at the end time",
+                ));
+            }
+        }
+        out
+    }
+}
+
+fn mean(v: &[Real]) -> Real {
+    v.iter().sum::<Real>() / v.len() as Real
+}
+
+/// Index and value of the largest finite entry.
+fn argmax(v: &[Real]) -> Option<(usize, Real)> {
+    v.iter()
+        .copied()
+        .enumerate()
+        .filter(|(_, x)| x.is_finite())
+        .fold(None, |acc, (i, x)| match acc {
+            Some((_, best)) if best >= x => acc,
+            _ => Some((i, x)),
+        })
+}
+
+/// The registered sweep: h = 0.5, 0.6, ..., 1.0 m at H = 0.2 m, one [`SolitarySlope`] run each.
+/// Used as a single case (`build`, `probes`, `metrics`) it is the h = 0.5 m member.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct SolitarySlopeSweep {
+    /// Initial velocity field of every member.
+    pub velocity: SolitaryVelocity,
+}
+
+impl SolitarySlopeSweep {
+    fn single(&self) -> SolitarySlope {
+        SolitarySlope {
+            velocity: self.velocity,
+            ..SolitarySlope::member(TOE_DEPTH)
+        }
+    }
+}
+
+impl Case for SolitarySlopeSweep {
+    fn id(&self) -> &'static str {
+        match self.velocity {
+            SolitaryVelocity::Consistent => "solitary-slope",
+            SolitaryVelocity::PaperEq30 => "solitary-slope-eq30",
+        }
+    }
+    fn title(&self) -> &'static str {
+        "Solitary-wave run-up on a 45-degree slope (paper section 5.3)"
+    }
+    fn build(&self, resolution: Real) -> Result<Scene, CaseError> {
+        self.single().build(resolution)
+    }
+    fn probes(&self, scene: &Scene) -> Vec<Box<dyn Probe>> {
+        self.single().probes(scene)
+    }
+    fn metrics(&self, params: &SolverParams, end: Real, tables: &[ProbeTable]) -> Vec<Metric> {
+        self.single().metrics(params, end, tables)
+    }
+    fn sweep(&self) -> Vec<(String, Box<dyn Case>)> {
+        SWEEP
+            .iter()
+            .map(|&h| {
+                let c: Box<dyn Case> = Box::new(SolitarySlope {
+                    velocity: self.velocity,
+                    ..SolitarySlope::member(h)
+                });
+                (format!("[h={h:.2}]"), c)
+            })
+            .collect()
+    }
+}
+
+/// Run-up on the slope and the surface at the toe: table `runup` with t [s], z_contact [m],
+/// z_contact_2 [m] (see the module doc) and eta_toe [m] (highest connected centre of the toe
+/// column minus h, NaN if the column is empty).
+pub struct SlopeProbe {
+    channel: SlopeChannel,
+    l0: Real,
+    depth: Real,
+    table: ProbeTable,
+}
+
+impl SlopeProbe {
+    /// A probe for the channel `channel` at spacing `l0` (m), still depth `depth` (m).
+    pub fn new(channel: SlopeChannel, l0: Real, depth: Real) -> Self {
+        Self {
+            channel,
+            l0,
+            depth,
+            table: ProbeTable::new(
+                "runup",
+                &[
+                    ("t", "s"),
+                    ("z_contact", "m"),
+                    ("z_contact_2", "m"),
+                    ("eta_toe", "m"),
+                ],
+            ),
+        }
+    }
+
+    /// Measures a state (also the initial one). Returns `[t, z_contact, z_contact_2,
+    /// y_toe]` with `y_toe` the highest connected centre of the toe column (m, not minus h).
+    pub fn measure(sim: &Simulation, channel: &SlopeChannel) -> [Real; 4] {
+        let p = &sim.particles;
+        let l0 = sim.params.l0;
+        let x_toe = channel.x_toe(l0);
+        let ok = connected_fluid(sim);
+        let s2 = (2.0 as Real).sqrt();
+        // (index, normal distance q, tangential coordinate s) of the connected fluid over the
+        // slope within 2.5 l0 of it.
+        let band: Vec<(usize, Real, Real)> = (0..p.len())
+            .filter(|&i| ok[i] && p.pos[i].x > x_toe)
+            .map(|i| {
+                let r = p.pos[i];
+                (i, channel.slope_distance(r, l0), (r.x + r.y) / s2)
+            })
+            .filter(|&(_, q, _)| q <= (CONTACT_BAND + 1.0) * l0)
+            .collect();
+        let (mut z1, mut z2) = (Real::NAN, Real::NAN);
+        for &(i, q, s) in &band {
+            if q > CONTACT_BAND * l0 {
+                continue;
+            }
+            let z = p.pos[i].y + 0.5 * l0;
+            if !(z1 >= z) {
+                z1 = z;
+            }
+            let second = band
+                .iter()
+                .any(|&(j, qj, sj)| j != i && qj - q > 0.5 * l0 && (sj - s).abs() <= 0.75 * l0);
+            if second && !(z2 >= z) {
+                z2 = z;
+            }
+        }
+        let mut y_toe = Real::NAN;
+        for i in 0..p.len() {
+            if ok[i] && (p.pos[i].x - x_toe).abs() < 0.5 * l0 && !(y_toe >= p.pos[i].y) {
+                y_toe = p.pos[i].y;
+            }
+        }
+        [sim.t, z1, z2, y_toe]
+    }
+}
+
+impl Probe for SlopeProbe {
+    fn sample(&mut self, sim: &Simulation) {
+        debug_assert!((sim.params.l0 - self.l0).abs() < 1e-12);
+        let [t, z1, z2, y_toe] = Self::measure(sim, &self.channel);
+        self.table.rows.push(vec![t, z1, z2, y_toe - self.depth]);
+    }
+    fn finish(self: Box<Self>) -> Vec<ProbeTable> {
+        vec![self.table]
+    }
+}
+
+/// A probe with its stop times removed: it samples at the first regular step at or after
+/// them (see the module doc on shortened steps).
+pub struct NoStops<P: Probe>(pub P);
+
+impl<P: Probe> Probe for NoStops<P> {
+    fn sample(&mut self, sim: &Simulation) {
+        self.0.sample(sim)
+    }
+    fn finish(self: Box<Self>) -> Vec<ProbeTable> {
+        Box::new(self.0).finish()
+    }
+}
+
+/// Fluid-particle snapshots (t, x, y, u, v, p) at the first step ending at or after each of
+/// the given times (no stop times): tables `snapshot_t0.40`, ...
+pub struct Snapshots {
+    times: Vec<Real>,
+    next: usize,
+    tables: Vec<ProbeTable>,
+}
+
+impl Snapshots {
+    /// Snapshots at each of `times` (s).
+    pub fn new(times: &[Real]) -> Self {
+        Self {
+            times: times.to_vec(),
+            next: 0,
+            tables: times
+                .iter()
+                .map(|t| {
+                    ProbeTable::new(
+                        &format!("snapshot_t{t:.2}"),
+                        &[
+                            ("t", "s"),
+                            ("x", "m"),
+                            ("y", "m"),
+                            ("u", "m/s"),
+                            ("v", "m/s"),
+                            ("p", "Pa"),
+                        ],
+                    )
+                })
+                .collect(),
+        }
+    }
+}
+
+impl Probe for Snapshots {
+    fn sample(&mut self, sim: &Simulation) {
+        while self.next < self.times.len() && sim.t >= self.times[self.next] - 1e-9 {
+            let p = &sim.particles;
+            self.tables[self.next].rows = (0..p.len())
+                .filter(|&i| p.kind[i] == ParticleKind::Fluid)
+                .map(|i| {
+                    let (r, v) = (p.pos[i], p.vel[i]);
+                    vec![sim.t, r.x, r.y, v.x, v.y, p.pressure[i]]
+                })
+                .collect();
+            self.next += 1;
+        }
+    }
+    fn finish(self: Box<Self>) -> Vec<ProbeTable> {
+        self.tables
+    }
+}
+
+/// Still water over the slope: the last regular sample (steps shortened to land on the end
+/// time are skipped) of the slope-wall particles and of the fluid particles within 1.5 l0 of
+/// the slope, below `y_s - l0` (`y_s` = the initial highest fluid
+/// centre): table `slope_hydrostatics` with t, x, y, kind (0 fluid, 1 wall), p and
+/// `p_rel_error = (p - rho g (y_s - y))/(rho g (y_s + l0/2))`.
+pub struct SlopeHydrostatics {
+    channel: SlopeChannel,
+    l0: Real,
+    y_s: Option<Real>,
+    table: ProbeTable,
+    band_speed: ProbeTable,
+}
+
+impl SlopeHydrostatics {
+    /// The probe for `channel` at spacing `l0` (m).
+    pub fn new(channel: SlopeChannel, l0: Real) -> Self {
+        Self {
+            channel,
+            l0,
+            y_s: None,
+            table: ProbeTable::new(
+                "slope_hydrostatics",
+                &[
+                    ("t", "s"),
+                    ("x", "m"),
+                    ("y", "m"),
+                    ("kind", "0=fluid,1=wall"),
+                    ("p", "Pa"),
+                    ("p_rel_error", "1"),
+                ],
+            ),
+            band_speed: ProbeTable::new("slope_band_speed", &[("t", "s"), ("max_speed", "m/s")]),
+        }
+    }
+}
+
+impl Probe for SlopeHydrostatics {
+    fn sample(&mut self, sim: &Simulation) {
+        let p = &sim.particles;
+        let l0 = self.l0;
+        let y_s = *self.y_s.get_or_insert_with(|| {
+            (0..p.len())
+                .filter(|&i| p.kind[i] == ParticleKind::Fluid)
+                .map(|i| p.pos[i].y)
+                .fold(Real::NEG_INFINITY, Real::max)
+        });
+        let rho_g = sim.params.rho * -sim.params.gravity.y;
+        let x_toe = self.channel.x_toe(l0);
+        if sim.steps > 0 && sim.last.dt_limit == DtLimit::Output {
+            // A step shortened to land on the end time has a wrong PPE pressure (module doc).
+            return;
+        }
+        self.table.rows.clear();
+        let mut band_max: Real = 0.0;
+        for i in 0..p.len() {
+            if p.kind[i] == ParticleKind::Fluid
+                && p.pos[i].x > x_toe
+                && self.channel.slope_distance(p.pos[i], l0) <= 3.0 * l0
+            {
+                band_max = band_max.max(p.vel[i].norm());
+            }
+            let r = p.pos[i];
+            let q = self.channel.slope_distance(r, l0);
+            let keep = match p.kind[i] {
+                ParticleKind::Wall => r.x > x_toe + l0 && q < 0.0,
+                ParticleKind::Fluid => r.x > x_toe && q <= CONTACT_BAND * l0,
+                _ => false,
+            };
+            if keep && r.y < y_s - l0 {
+                let p_ref = rho_g * (y_s - r.y);
+                let k = if p.kind[i] == ParticleKind::Fluid {
+                    0.0
+                } else {
+                    1.0
+                };
+                self.table.rows.push(vec![
+                    sim.t,
+                    r.x,
+                    r.y,
+                    k,
+                    p.pressure[i],
+                    (p.pressure[i] - p_ref) / (rho_g * (y_s + 0.5 * l0)),
+                ]);
+            }
+        }
+        self.band_speed.rows.push(vec![sim.t, band_max]);
+    }
+    fn finish(self: Box<Self>) -> Vec<ProbeTable> {
+        vec![self.table, self.band_speed]
+    }
+}
