@@ -304,7 +304,9 @@ impl Case for SolitarySlope {
                 x_toe,
                 vec![T_TOE],
             ))));
-            v.push(Box::new(Snapshots::new(&SNAPSHOT_TIMES)));
+            v.push(Box::new(crate::probes::Snapshots::new(
+                SNAPSHOT_TIMES.to_vec(),
+            )));
         }
         if self.is_still() {
             v.push(Box::new(SlopeHydrostatics::new(ch, l0)));
@@ -741,59 +743,6 @@ impl<P: Probe> Probe for NoStops<P> {
     }
     fn finish(self: Box<Self>) -> Vec<ProbeTable> {
         Box::new(self.0).finish()
-    }
-}
-
-/// Fluid-particle snapshots (t, x, y, u, v, p) at the first step ending at or after each of
-/// the given times (no stop times): tables `snapshot_t0.40`, ...
-pub struct Snapshots {
-    times: Vec<Real>,
-    next: usize,
-    tables: Vec<ProbeTable>,
-}
-
-impl Snapshots {
-    /// Snapshots at each of `times` (s).
-    pub fn new(times: &[Real]) -> Self {
-        Self {
-            times: times.to_vec(),
-            next: 0,
-            tables: times
-                .iter()
-                .map(|t| {
-                    ProbeTable::new(
-                        &format!("snapshot_t{t:.2}"),
-                        &[
-                            ("t", "s"),
-                            ("x", "m"),
-                            ("y", "m"),
-                            ("u", "m/s"),
-                            ("v", "m/s"),
-                            ("p", "Pa"),
-                        ],
-                    )
-                })
-                .collect(),
-        }
-    }
-}
-
-impl Probe for Snapshots {
-    fn sample(&mut self, sim: &Simulation) {
-        while self.next < self.times.len() && sim.t >= self.times[self.next] - 1e-9 {
-            let p = &sim.particles;
-            self.tables[self.next].rows = (0..p.len())
-                .filter(|&i| p.kind[i] == ParticleKind::Fluid)
-                .map(|i| {
-                    let (r, v) = (p.pos[i], p.vel[i]);
-                    vec![sim.t, r.x, r.y, v.x, v.y, p.pressure[i]]
-                })
-                .collect();
-            self.next += 1;
-        }
-    }
-    fn finish(self: Box<Self>) -> Vec<ProbeTable> {
-        self.tables
     }
 }
 

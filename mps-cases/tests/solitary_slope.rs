@@ -208,8 +208,9 @@ fn toe_pressure_and_snapshots_of_the_h050_run() {
         .iter()
         .find(|t| t.name == "snapshot_t0.40")
         .expect("snapshot");
-    assert!(snap.rows.len() > 500 && snap.columns.len() == 6);
-    assert!(out.tables.iter().any(|t| t.name == "snapshot_t0.70"));
+    // Shared `probes::Snapshots` layout: x, y, u, v, p; only times the run reached.
+    assert!(snap.rows.len() > 500 && snap.columns.len() == 5);
+    assert!(!out.tables.iter().any(|t| t.name == "snapshot_t0.70"));
 }
 
 /// Paper-resolution still water over the slope (the staircase's effect), 1 s. Run with
