@@ -384,31 +384,35 @@ fn solitary_wall_figures(
     {
         for t in ["0.40", "0.70", "1.00"] {
             if let Some(tab) = table(o, &format!("snapshot_t{t}_Hh0.40")) {
-                let pts: Vec<(f64, f64, f64)> =
-                    tab.rows.iter().map(|r| (r[0], r[1], r[4])).collect();
-                let pmax = pts.iter().map(|p| p.2).fold(0.0, f64::max);
-                field_plot(
+                pressure_figure(
                     &out.join(format!("fig5_pressure_t{t}.svg")),
                     &format!("Fig. 5: pressure, H/h = 0.4, t = {t} s"),
-                    &pts,
-                    0.0,
-                    pmax,
-                    "p [Pa]",
+                    tab,
                 )?;
                 if t != "0.70" {
-                    let v: Vec<(f64, f64, f64, f64)> =
-                        tab.rows.iter().map(|r| (r[0], r[1], r[2], r[3])).collect();
-                    vector_plot(
+                    velocity_figure(
                         &out.join(format!("fig6_velocity_t{t}.svg")),
                         &format!("Fig. 6: velocity, H/h = 0.4, t = {t} s"),
-                        &v,
-                        0.05,
+                        tab,
                     )?;
                 }
             }
         }
     }
     Ok(())
+}
+
+/// Particles coloured by pressure from a `probes::Snapshots` table (x, y, u, v, p).
+fn pressure_figure(path: &Path, title: &str, tab: &ProbeTable) -> Result<()> {
+    let pts: Vec<(f64, f64, f64)> = tab.rows.iter().map(|r| (r[0], r[1], r[4])).collect();
+    let pmax = pts.iter().map(|p| p.2).fold(0.0, f64::max);
+    field_plot(path, title, &pts, 0.0, pmax, "p [Pa]")
+}
+
+/// Velocity arrows (0.05 s of travel) from a `probes::Snapshots` table (x, y, u, v, p).
+fn velocity_figure(path: &Path, title: &str, tab: &ProbeTable) -> Result<()> {
+    let v: Vec<(f64, f64, f64, f64)> = tab.rows.iter().map(|r| (r[0], r[1], r[2], r[3])).collect();
+    vector_plot(path, title, &v, 0.05)
 }
 
 const SLOPE_DEPTHS: [f64; 6] = [0.5, 0.6, 0.7, 0.8, 0.9, 1.0];
@@ -494,13 +498,10 @@ fn slope_figures(out: &Path, runs: &[(RunKey, RunOutput)], rows: &[MetricRow]) -
     {
         for t in ["0.40", "1.00"] {
             if let Some(tab) = table(o, &format!("snapshot_t{t}_h0.50")) {
-                let v: Vec<(f64, f64, f64, f64)> =
-                    tab.rows.iter().map(|r| (r[0], r[1], r[2], r[3])).collect();
-                vector_plot(
+                velocity_figure(
                     &out.join(format!("fig10_slope_velocity_t{t}.svg")),
                     &format!("Fig. 10: velocity, h = 0.5 m, t = {t} s (k-epsilon)"),
-                    &v,
-                    0.05,
+                    tab,
                 )?;
             }
         }
@@ -619,23 +620,15 @@ fn landslide_figures(out: &Path, runs: &[(RunKey, RunOutput)]) -> Result<()> {
         });
     if let Some((k, o)) = field {
         if let Some(tab) = table(o, "snapshot_t1.00") {
-            let pts: Vec<(f64, f64, f64)> = tab.rows.iter().map(|r| (r[0], r[1], r[4])).collect();
-            let pmax = pts.iter().map(|p| p.2).fold(0.0, f64::max);
-            field_plot(
+            pressure_figure(
                 &out.join("fig13_landslide_pressure_t1.0.svg"),
                 &format!("Fig. 13: pressure at t = 1 s ({})", k.closure.slug()),
-                &pts,
-                0.0,
-                pmax,
-                "p [Pa]",
+                tab,
             )?;
-            let v: Vec<(f64, f64, f64, f64)> =
-                tab.rows.iter().map(|r| (r[0], r[1], r[2], r[3])).collect();
-            vector_plot(
+            velocity_figure(
                 &out.join("fig13_landslide_velocity_t1.0.svg"),
                 &format!("Fig. 13: velocity at t = 1 s ({})", k.closure.slug()),
-                &v,
-                0.05,
+                tab,
             )?;
         }
     }
