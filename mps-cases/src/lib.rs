@@ -11,6 +11,7 @@ pub mod geometry;
 pub mod landslide;
 pub mod probes;
 pub mod solitary;
+pub mod solitary_exact;
 pub mod solitary_slope;
 pub mod solitary_wall;
 pub mod still_water;
@@ -177,7 +178,25 @@ pub fn all_cases() -> Vec<Box<dyn Case>> {
         Box::new(solitary_slope::SolitarySlopeSweep::default()),
         Box::new(landslide::Landslide::default()),
         Box::new(hump_rest()),
+        Box::new(solitary_wall_exact()),
     ]
+}
+
+/// The shipped verification case file `cases/verification/solitary-wall-exact.toml`.
+pub const SOLITARY_WALL_EXACT_FILE: &str =
+    include_str!("../cases/verification/solitary-wall-exact.toml");
+
+/// Verification case `solitary-wall-exact` (not in the paper): the `solitary-wall` tank and
+/// sweep (H/h = 0.30-0.60) started from the exact irrotational solitary wave
+/// ([`solitary_exact`], Clamond & Dutykh 2013) instead of Eq. 29 with a long-wave velocity.
+/// A potential-flow solver solves the same initial-value problem (`bem_wall_runup --ivp
+/// exact`); the metrics are the case file's (`runup_max[H/h=...]`, m), scored against it.
+pub fn solitary_wall_exact() -> casefile::CaseFile {
+    casefile::shipped(
+        "verification/solitary-wall-exact.toml",
+        SOLITARY_WALL_EXACT_FILE,
+    )
+    .expect("the shipped verification file is valid (tested)")
 }
 
 /// The shipped verification case file `cases/verification/hump-rest.toml` (compiled in).

@@ -895,3 +895,51 @@ fn solitary_hump_released_from_rest() {
         "H/h < 0.8",
     );
 }
+
+/// `initial.velocity = "exact"` fills the tank with the exact solitary wave: every fluid
+/// particle lies below the exact surface and carries the exact velocity at its position
+/// (checked against `solitary_exact` directly, so the fill and the dispatch are tested, not
+/// the wave itself, which has its own tests); the surface is the exact wave's, so the particle
+/// count differs from the Eq. 29 fill (the exact wave is wider than sech^2 at the same H:
+/// at H/h = 0.4 it holds more water). Its height bound is the solver's range, H/h < 0.79.
+#[test]
+fn exact_solitary_start() {
+    use mps_cases::solitary_exact::{ExactSolitaryParams, ExactSolitaryWave};
+    let text = mps_cases::SOLITARY_WALL_EXACT_FILE;
+    let exact = casefile::from_str(text, "exact.toml", Path::new("."))
+        .and_then(|c| c.build_scene(1.0))
+        .expect("exact scene");
+    let w = ExactSolitaryWave::new(0.5, 0.2, 1.2, 9.81, &ExactSolitaryParams::default()).unwrap();
+    let p = &exact.particles;
+    let mut checked = 0;
+    for i in 0..p.len() {
+        if p.kind[i] != mps_core::ParticleKind::Fluid {
+            continue;
+        }
+        let r = p.pos[i];
+        assert!(
+            r.y < 0.5 + w.eta(r.x),
+            "particle above the surface at {r:?}"
+        );
+        let v = w.velocity(r.x, r.y).unwrap();
+        assert!(
+            (p.vel[i] - v).norm() < 1e-13,
+            "{r:?}: {:?} vs {v:?}",
+            p.vel[i]
+        );
+        checked += 1;
+    }
+    assert!(checked > 1400, "{checked} fluid particles");
+    let long_wave = casefile::from_str(
+        &replace(text, "velocity = \"exact\"", "velocity = \"consistent\""),
+        "lw.toml",
+        Path::new("."),
+    )
+    .and_then(|c| c.build_scene(1.0))
+    .expect("long-wave scene");
+    assert!(exact.particles.len() > long_wave.particles.len());
+    let high = replace(text, "height = 0.2\n", "height = 0.395\n");
+    assert_err(&load_err(&high), "initial.height", "H/h < 0.79");
+    let bad = replace(text, "velocity = \"exact\"", "velocity = \"fenton\"");
+    assert_err(&load_err(&bad), "initial.velocity", "\"exact\"");
+}

@@ -21,6 +21,7 @@ use anyhow::{bail, Context, Result};
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 pub use mps_cases::combine_sweep;
 use mps_cases::probes::ProbeTable;
+use mps_cases::solitary_wall::{EQ32_A, EQ32_B};
 use mps_cases::{case_by_id, member_file_suffix, run_case, Case, Metric, RunOptions, RunOutput};
 use mps_core::{ClosureSpec, OperatorVariant};
 use plotters::style::RGBColor;
@@ -206,6 +207,9 @@ pub fn matrix(profile: Profile) -> Vec<RunKey> {
     // at the base resolution and refined, to show the direction of convergence.
     keys.push(key("hump-rest", ClosureSpec::None, ho, 1));
     keys.push(key("hump-rest", ClosureSpec::None, ho, 2));
+    // The same for the exact solitary wave on the wall (the inviscid yardstick of R/h).
+    keys.push(key("solitary-wall-exact", ClosureSpec::None, ho, 1));
+    keys.push(key("solitary-wall-exact", ClosureSpec::None, ho, 2));
     if profile == Profile::Nightly {
         let base: Vec<RunKey> = keys.iter().filter(|k| k.refine == 1).cloned().collect();
         for k in &base {
@@ -806,7 +810,8 @@ pub fn render(
         let m = mps_cases::landslide::eta_self_convergence(&c.tables, &f.tables);
         rows.extend(rows_of(k, res_label, &m));
     }
-    score_hump_rest(&mut rows)?;
+    HUMP_REST.score(&mut rows)?;
+    SOLITARY_WALL_EXACT.score(&mut rows)?;
     write_atomic(&out.join("metrics.csv"), &metrics_csv(&rows)?)?;
     let (base, _refined): (Vec<_>, Vec<_>) = runs.into_iter().partition(|(k, _)| k.refine == 1);
     let base_rows: Vec<MetricRow> = rows
@@ -832,7 +837,8 @@ pub fn render(
             .res_label(res_label)
         })
         .collect();
-    hump_rest_section(&mut doc, out, &rows, &labels)?;
+    HUMP_REST.section(&mut doc, out, &rows, &labels, false)?;
+    SOLITARY_WALL_EXACT.section(&mut doc, out, &rows, &labels, true)?;
     convergence::section(&mut doc, &rows, &labels, spec.profile == Profile::Nightly);
     check_section(&mut doc, &rows);
     timing.elapsed_s = started.elapsed().as_secs_f64();
@@ -851,92 +857,33 @@ pub fn render(
     Ok(())
 }
 
-/// The potential-flow run-up of the `hump-rest` verification case
-/// (`reference-data/potential_flow_hump_rest/`, computed by `bem_wall_runup --ivp rest`; see
-/// its SOURCE.md): `(sweep label, R (m), R/h)` per member.
-fn hump_rest_reference() -> Result<Vec<(String, f64, f64)>> {
-    const CSV: &str = include_str!("../../reference-data/potential_flow_hump_rest/runup.csv");
-    let mut rdr = csv::Reader::from_reader(CSV.as_bytes());
-    let mut out = Vec::new();
-    for rec in rdr.records() {
-        let rec = rec.context("reading reference-data/potential_flow_hump_rest/runup.csv")?;
-        let num = |i: usize| -> Result<f64> {
-            rec.get(i)
-                .and_then(|v| v.parse::<f64>().ok())
-                .with_context(|| {
-                    format!("potential_flow_hump_rest/runup.csv: column {i} of {rec:?}")
-                })
-        };
-        let (hh, depth, r_over_h) = (num(0)?, num(1)?, num(2)?);
-        out.push((format!("H/h={hh:.2}"), r_over_h * depth, r_over_h));
-    }
-    Ok(out)
+/// A verification case scored against this project's potential-flow solver
+/// (`bem_wall_runup`) for the same initial-value problem: reference CSV (columns
+/// `H/h, depth_m, R_over_h, ...`), report text and figure.
+struct PotentialFlowCheck {
+    /// Case name.
+    case: &'static str,
+    /// Path of the reference CSV below `reference-data/`.
+    csv_name: &'static str,
+    /// Its text (compiled in).
+    csv: &'static str,
+    /// What H/h names in the table and figure (e.g. "hump H/h").
+    abscissa: &'static str,
+    /// Section heading.
+    heading: &'static str,
+    /// Section paragraph.
+    text: &'static str,
+    /// Figure file, title and caption.
+    figure: (&'static str, &'static str, &'static str),
 }
 
-/// Scores the `hump-rest` rows `runup_max[H/h=...]` (m) against the potential-flow run-up.
-fn score_hump_rest(rows: &mut [MetricRow]) -> Result<()> {
-    let reference = hump_rest_reference()?;
-    for r in rows.iter_mut().filter(|r| r.case == "hump-rest") {
-        for (label, rr, _) in &reference {
-            if r.metric.metric == format!("runup_max[{label}]") {
-                r.metric.reference = Some(*rr);
-                r.metric.rel_error = Some(r.metric.value / rr - 1.0);
-                r.metric.source =
-                    "potential flow, same IVP (this project's boundary-integral solver; \
-                                   reference-data/potential_flow_hump_rest/SOURCE.md)"
-                        .into();
-            }
-        }
-    }
-    Ok(())
-}
-
-/// The verification section: the hump released from rest, MPS against potential flow at each
-/// resolution the report ran.
-fn hump_rest_section(d: &mut Doc, out: &Path, rows: &[MetricRow], labels: &[String]) -> Result<()> {
-    let reference = hump_rest_reference()?;
-    let value = |label: &str, res: &str| {
-        rows.iter()
-            .find(|r| {
-                r.case == "hump-rest"
-                    && r.resolution == res
-                    && r.metric.metric == format!("runup_max[{label}]")
-            })
-            .map(|r| r.metric.value)
-    };
-    let present: Vec<&String> = labels
-        .iter()
-        .filter(|res| reference.iter().any(|(l, _, _)| value(l, res).is_some()))
-        .collect();
-    if present.is_empty() {
-        return Ok(());
-    }
-    let mut header = vec!["hump H/h".to_string(), "potential flow R/h".to_string()];
-    header.extend(
-        present
-            .iter()
-            .map(|res| format!("MPS R/h, resolution {res} (error)")),
-    );
-    let mut body = Vec::new();
-    for (label, rr, r_over_h) in &reference {
-        let mut row = vec![
-            label.trim_start_matches("H/h=").to_string(),
-            format!("{r_over_h:.4}"),
-        ];
-        for res in &present {
-            row.push(match value(label, res) {
-                Some(v) => format!("{:.4} ({:+.1}%)", v / rr * r_over_h, 100.0 * (v / rr - 1.0)),
-                None => "-".into(),
-            });
-        }
-        body.push(row);
-    }
-    d.push(Block::Heading(
-        2,
-        "Verification: the hump released from rest against potential flow".into(),
-    ));
-    d.push(Block::Para(
-        "Not in the paper. The solitary-wall tank's Eq. 29 hump released from rest (case hump-rest, \
+const HUMP_REST: PotentialFlowCheck = PotentialFlowCheck {
+    case: "hump-rest",
+    csv_name: "potential_flow_hump_rest/runup.csv",
+    csv: include_str!("../../reference-data/potential_flow_hump_rest/runup.csv"),
+    abscissa: "hump H/h",
+    heading: "Verification: the hump released from rest against potential flow",
+    text: "Not in the paper. The solitary-wall tank's Eq. 29 hump released from rest (case hump-rest, \
          mps-cases/cases/verification/hump-rest.toml, closure none) is irrotational from the start, so a \
          fully nonlinear potential-flow solver solves the same initial-value problem; its run-up is converged \
          to 1e-4 in R/h (reference-data/potential_flow_hump_rest/SOURCE.md). The MPS run-up must approach it \
@@ -944,49 +891,187 @@ fn hump_rest_section(d: &mut Doc, out: &Path, rows: &[MetricRow], labels: &[Stri
          H/h = 1.2 the top 0.1 m of the potential-flow run-up lies within 26 mm of the wall; the paper's \
          spacing is 35.7 mm). At resolution 4, measured 2026-12-18 (docs/wall-runup-potential-flow.md): -0.5, -2.2 and -8.4% at \
          H/h = 0.75, 1.0 and 1.2. The solitary-wave case's rise under refinement at large H/h has the \
-         same sign (docs/wall-runup-convergence.md)."
-            .into(),
-    ));
-    d.push(Block::Table(header, body));
-    // The same as a figure: R/h against the hump height, one marker series per resolution.
-    let hh_of = |label: &str| {
-        label
-            .trim_start_matches("H/h=")
-            .parse::<f64>()
-            .unwrap_or(f64::NAN)
-    };
-    let mut series = vec![Series::reference(
-        "potential flow (same IVP)",
-        reference.iter().map(|(l, _, r)| (hh_of(l), *r)).collect(),
-    )];
-    let colors = [
-        closure_color("none"),
-        RGBColor(214, 39, 40),
-        RGBColor(44, 160, 44),
-    ];
-    for (i, res) in present.iter().enumerate() {
-        let pts: Vec<(f64, f64)> = reference
-            .iter()
-            .filter_map(|(l, rr, r)| value(l, res).map(|v| (hh_of(l), v / rr * r)))
-            .collect();
-        series.push(Series::markers(
-            &format!("MPS, resolution {res}"),
-            colors[i % colors.len()],
-            pts,
-        ));
-    }
-    xy_plot(
-        &out.join("fig_hump_rest_runup.svg"),
+         same sign (docs/wall-runup-convergence.md).",
+    figure: (
+        "fig_hump_rest_runup.svg",
         "Verification: run-up of the hump released from rest",
-        "hump H/h [-]",
-        "R/h [-]",
-        &series,
-    )?;
-    d.push(Block::Figure(
-        "fig_hump_rest_runup.svg".into(),
-        "Run-up R/h of the hump released from rest: the potential-flow solution of the same IVP and the MPS at each resolution".into(),
-    ));
-    Ok(())
+        "Run-up R/h of the hump released from rest: the potential-flow solution of the same IVP and the MPS at each resolution",
+    ),
+};
+
+const SOLITARY_WALL_EXACT: PotentialFlowCheck = PotentialFlowCheck {
+    case: "solitary-wall-exact",
+    csv_name: "potential_flow_solitary_wall/runup.csv",
+    csv: include_str!("../../reference-data/potential_flow_solitary_wall/runup.csv"),
+    abscissa: "H/h",
+    heading: "Verification: the exact solitary wave on the wall against potential flow",
+    text: "Not in the paper. The solitary-wall tank and sweep started from the exact irrotational \
+         solitary wave (case solitary-wall-exact, mps-cases/cases/verification/solitary-wall-exact.toml, \
+         closure none; the wave from the Babenko equation as in Clamond & Dutykh 2013, \
+         mps_cases::solitary_exact) instead of Eq. 29 with a long-wave velocity. The flow is irrotational \
+         from the start, so the potential-flow solver solves the same initial-value problem \
+         (reference-data/potential_flow_solitary_wall/SOURCE.md). This is the inviscid run-up of a true \
+         solitary wave of height H in this tank: the number the MPS should converge to, and a yardstick for \
+         the paper's Eq. 32, which is the paper's fit to its own MPS results \
+         (docs/wall-runup-potential-flow.md, section 8).",
+    figure: (
+        "fig_solitary_wall_exact_runup.svg",
+        "Verification: run-up of the exact solitary wave on the wall",
+        "Run-up R/h of the exact solitary wave on the vertical wall: the potential-flow solution of the same IVP, the paper's Eq. 32, and the MPS at each resolution",
+    ),
+};
+
+impl PotentialFlowCheck {
+    /// `(sweep label, R (m), R/h)` per member.
+    fn reference(&self) -> Result<Vec<(String, f64, f64)>> {
+        let mut rdr = csv::Reader::from_reader(self.csv.as_bytes());
+        let mut out = Vec::new();
+        for rec in rdr.records() {
+            let rec = rec.with_context(|| format!("reading reference-data/{}", self.csv_name))?;
+            let num = |i: usize| -> Result<f64> {
+                rec.get(i)
+                    .and_then(|v| v.parse::<f64>().ok())
+                    .with_context(|| format!("{}: column {i} of {rec:?}", self.csv_name))
+            };
+            let (hh, depth, r_over_h) = (num(0)?, num(1)?, num(2)?);
+            out.push((format!("H/h={hh:.2}"), r_over_h * depth, r_over_h));
+        }
+        Ok(out)
+    }
+
+    /// Scores the case's rows `runup_max[H/h=...]` (m) against the potential-flow run-up.
+    fn score(&self, rows: &mut [MetricRow]) -> Result<()> {
+        let reference = self.reference()?;
+        let dir = self.csv_name.split('/').next().unwrap_or_default();
+        for r in rows.iter_mut().filter(|r| r.case == self.case) {
+            for (label, rr, _) in &reference {
+                if r.metric.metric == format!("runup_max[{label}]") {
+                    r.metric.reference = Some(*rr);
+                    r.metric.rel_error = Some(r.metric.value / rr - 1.0);
+                    r.metric.source = format!(
+                        "potential flow, same IVP (this project's boundary-integral solver; \
+                         reference-data/{dir}/SOURCE.md)"
+                    );
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The section: MPS against potential flow at each resolution the report ran.
+    fn section(
+        &self,
+        d: &mut Doc,
+        out: &Path,
+        rows: &[MetricRow],
+        labels: &[String],
+        eq32: bool,
+    ) -> Result<()> {
+        let reference = self.reference()?;
+        let value = |label: &str, res: &str| {
+            rows.iter()
+                .find(|r| {
+                    r.case == self.case
+                        && r.resolution == res
+                        && r.metric.metric == format!("runup_max[{label}]")
+                })
+                .map(|r| r.metric.value)
+        };
+        let present: Vec<&String> = labels
+            .iter()
+            .filter(|res| reference.iter().any(|(l, _, _)| value(l, res).is_some()))
+            .collect();
+        if present.is_empty() {
+            return Ok(());
+        }
+        let hh_of = |label: &str| {
+            label
+                .trim_start_matches("H/h=")
+                .parse::<f64>()
+                .unwrap_or(f64::NAN)
+        };
+        let eq32_of = |hh: f64| EQ32_A * hh.powf(EQ32_B);
+        let mut header = vec![self.abscissa.to_string(), "potential flow R/h".to_string()];
+        if eq32 {
+            header.push("paper Eq. 32 (vs potential flow)".into());
+        }
+        header.extend(
+            present
+                .iter()
+                .map(|res| format!("MPS R/h, resolution {res} (error)")),
+        );
+        let mut body = Vec::new();
+        for (label, rr, r_over_h) in &reference {
+            let mut row = vec![
+                label.trim_start_matches("H/h=").to_string(),
+                format!("{r_over_h:.4}"),
+            ];
+            if eq32 {
+                let e = eq32_of(hh_of(label));
+                row.push(format!("{e:.4} ({:+.1}%)", 100.0 * (e / r_over_h - 1.0)));
+            }
+            for res in &present {
+                row.push(match value(label, res) {
+                    Some(v) => {
+                        format!("{:.4} ({:+.1}%)", v / rr * r_over_h, 100.0 * (v / rr - 1.0))
+                    }
+                    None => "-".into(),
+                });
+            }
+            body.push(row);
+        }
+        d.push(Block::Heading(2, self.heading.into()));
+        d.push(Block::Para(self.text.into()));
+        d.push(Block::Table(header, body));
+        // The same as a figure: R/h against H/h, one marker series per resolution.
+        let mut series = vec![Series::reference(
+            "potential flow (same IVP)",
+            reference.iter().map(|(l, _, r)| (hh_of(l), *r)).collect(),
+        )];
+        if eq32 {
+            let (lo, hi) = reference
+                .iter()
+                .fold((f64::INFINITY, 0.0f64), |(a, b), (l, _, _)| {
+                    (a.min(hh_of(l)), b.max(hh_of(l)))
+                });
+            series.push(Series::line(
+                "paper Eq. 32 (its fit to its own MPS)",
+                RGBColor(120, 120, 120),
+                (0..=40)
+                    .map(|i| {
+                        let x = lo + (hi - lo) * i as f64 / 40.0;
+                        (x, eq32_of(x))
+                    })
+                    .collect(),
+            ));
+        }
+        let colors = [
+            closure_color("none"),
+            RGBColor(214, 39, 40),
+            RGBColor(44, 160, 44),
+        ];
+        for (i, res) in present.iter().enumerate() {
+            let pts: Vec<(f64, f64)> = reference
+                .iter()
+                .filter_map(|(l, rr, r)| value(l, res).map(|v| (hh_of(l), v / rr * r)))
+                .collect();
+            series.push(Series::markers(
+                &format!("MPS, resolution {res}"),
+                colors[i % colors.len()],
+                pts,
+            ));
+        }
+        let (file, title, caption) = self.figure;
+        xy_plot(
+            &out.join(file),
+            title,
+            &format!("{} [-]", self.abscissa),
+            "R/h [-]",
+            &series,
+        )?;
+        d.push(Block::Figure(file.into(), caption.into()));
+        Ok(())
+    }
 }
 
 /// The heading of the last section of index.md, the only one that holds timings.

@@ -109,3 +109,141 @@ fn hump_from_rest_converges_to_potential_flow() {
     assert!(e2.abs() < 0.04, "resolution 2: {e2:+.4}");
     assert!(e2.abs() < e1.abs(), "no convergence: {e1:+.4} -> {e2:+.4}");
 }
+
+/// The exact solitary wave (`mps_cases::solitary_exact`, the Babenko equation of Clamond &
+/// Dutykh 2013) is a steady travelling solution of the fully nonlinear potential-flow
+/// equations, which the boundary-integral solver integrates independently (no shared code
+/// beyond the initial state). Started in an 8 m flume (crest at 2.5 m, H/h = 0.6, 320 panels,
+/// 0.6 s, about 4 s), the crest must keep its height and move at the exact celerity.
+/// Measured 2026-12-19: height 0.59999-0.60000 h, speed 2.7684 m/s against the exact
+/// 2.76838 m/s (sqrt(g (h + H)) = 2.8014 m/s; Fenton's third-order series gives 2.7774 m/s).
+/// Bounds: 2e-4 h on the height (100x the measured drift, 1/50 of the 1% that a Rayleigh
+/// sech^2 profile loses in the same time, docs/wall-runup-potential-flow.md 3.3) and 2e-4
+/// on the speed (the 4-digit print is 2e-5; the third-order speed is 3.3e-3 off).
+#[test]
+fn exact_solitary_wave_travels_unchanged_in_potential_flow() {
+    use mps_cases::solitary_exact::{ExactSolitaryParams, ExactSolitaryWave};
+    let out = Command::new(env!("CARGO_BIN_EXE_bem_wall_runup"))
+        .args([
+            "--mode", "flume", "--ivp", "exact", "--eps", "0.6", "--len", "8",
+        ])
+        .args([
+            "--x0", "2.5", "--m", "320", "--tend", "0.6", "--print", "100",
+        ])
+        .output()
+        .expect("runs the potential-flow solver");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    // Crest table: "t  x_c  eta_c/h" lines after "# crest:".
+    let crest: Vec<f64> = text
+        .lines()
+        .skip_while(|l| !l.starts_with("# crest:"))
+        .skip(1)
+        .take_while(|l| !l.starts_with('#'))
+        .filter_map(|l| l.split_whitespace().nth(2).and_then(|v| v.parse().ok()))
+        .collect();
+    assert!(crest.len() >= 3, "crest table missing:\n{text}");
+    for e in &crest {
+        assert!((e - 0.6).abs() < 2e-4, "crest height {e} h");
+    }
+    let speed: f64 = text
+        .lines()
+        .find(|l| l.starts_with("# crest speed fit over t in [0.15"))
+        .and_then(|l| l.split("] s: ").nth(1))
+        .and_then(|s| s.split(' ').next())
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("no crest speed in:\n{text}"));
+    let exact = ExactSolitaryWave::new(
+        DEPTH,
+        0.6 * DEPTH,
+        2.5,
+        9.81,
+        &ExactSolitaryParams::default(),
+    )
+    .expect("exact wave")
+    .celerity();
+    assert!(
+        (speed / exact - 1.0).abs() < 2e-4,
+        "crest speed {speed} m/s, exact celerity {exact} m/s"
+    );
+}
+
+/// The R/h of the shipped reference `reference-data/potential_flow_solitary_wall/runup.csv`
+/// (`R_over_h_200_panels` column) for the member `H/h`, and what the solver computes now.
+fn exact_wall_runup(eps: &str) -> (f64, f64) {
+    let out = Command::new(env!("CARGO_BIN_EXE_bem_wall_runup"))
+        .args([
+            "--ivp", "exact", "--eps", eps, "--m", "200", "--smooth", "2",
+        ])
+        .args(["--regrid", "5", "--print", "100"])
+        .output()
+        .expect("runs the potential-flow solver");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("RESULT"))
+        .unwrap_or_else(|| panic!("no RESULT line in:\n{text}"));
+    assert!(
+        !line.contains("STOPPED") && !line.contains("not yet passed"),
+        "{line}"
+    );
+    let computed: f64 = line
+        .split("  R/h = ")
+        .nth(1)
+        .and_then(|s| s.split(' ').next())
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("no R/h in: {line}"));
+    let csv = include_str!("../../reference-data/potential_flow_solitary_wall/runup.csv");
+    let filed: f64 = csv
+        .lines()
+        .find(|l| l.starts_with(&format!("{eps},")))
+        .and_then(|row| row.split(',').nth(3))
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no {eps} row in the reference"));
+    (filed, computed)
+}
+
+/// The exact solitary wave of H/h = 0.40 on the wall (`solitary-wall-exact`, member
+/// `H/h=0.40`): the MPS started from it must converge to the potential-flow run-up of the
+/// same IVP. Measured 2026-12-19 (closure none): potential flow R/h = 0.91070 (400 panels;
+/// 0.91082 with 200, used here), MPS -4.5% at resolution 1 and -1.9% at resolution 2 (about
+/// 4 s and 35 s on one core). Bounds as for the hump: resolution 1 within 8%, resolution 2
+/// within 4%, and the error must shrink.
+#[test]
+fn exact_solitary_wave_on_the_wall_converges_to_potential_flow() {
+    let (filed, computed) = exact_wall_runup("0.40");
+    // The shipped reference is what the solver computes (to its quoted uncertainty, 1e-3).
+    assert!((filed - computed).abs() < 1e-3, "{filed} vs {computed}");
+    let r_bem = computed * DEPTH;
+    let case = mps_cases::solitary_wall_exact()
+        .member("H/h=0.40")
+        .expect("member");
+    let run = |resolution: f64| {
+        let opts = RunOptions {
+            resolution,
+            ..RunOptions::default()
+        };
+        let out = run_case(&case, &opts, |_, _| {}).expect("runs");
+        assert!(out.error.is_none(), "{:?}", out.error);
+        out.metrics
+            .iter()
+            .find(|m| m.metric.starts_with("runup_max"))
+            .unwrap_or_else(|| panic!("no runup_max in {:?}", out.metrics))
+            .value
+    };
+    let e1 = run(1.0) / r_bem - 1.0;
+    let e2 = run(2.0) / r_bem - 1.0;
+    eprintln!("exact wave, MPS vs potential flow: resolution 1 {e1:+.4}, resolution 2 {e2:+.4}");
+    assert!(e1.abs() < 0.08, "resolution 1: {e1:+.4}");
+    assert!(e2.abs() < 0.04, "resolution 2: {e2:+.4}");
+    assert!(e2.abs() < e1.abs(), "no convergence: {e1:+.4} -> {e2:+.4}");
+}

@@ -62,6 +62,7 @@ use super::schema::*;
 use crate::geometry::{diagonal_layers, nearest_in_half_planes, nearest_on_segment, solid_layers};
 use crate::probes::{ColumnProfile, Probe, ProbeTable, Snapshots, WallPressure};
 use crate::solitary::{SolitaryVelocity, SolitaryWave};
+use crate::solitary_exact::{ExactSolitaryParams, ExactSolitaryWave, ExactWaveError};
 use crate::{Case, CaseError, Metric, Scene};
 use mps_core::body::{MotionLaw, PolynomialAlongLine, RigidBody};
 use mps_core::linalg::LinearSolverKind;
@@ -166,11 +167,50 @@ pub enum Initial {
         bed: Real,
         /// The wave (depth h, height H, crest x0; `g` from the physics).
         wave: SolitaryWave,
-        /// Initial velocity field; `None`: the hump is released from rest (`"rest"`: zero
-        /// velocity, an exactly irrotational state that a potential-flow solver can start
-        /// from without a projection; docs/wall-runup-potential-flow.md).
-        velocity: Option<SolitaryVelocity>,
+        /// Initial surface and velocity field (`initial.velocity`).
+        velocity: SolitaryStart,
     },
+}
+
+/// How a solitary case starts (`initial.velocity`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum SolitaryStart {
+    /// Eq. 29 surface with one of the long-wave velocity fields (`"consistent"`, the default,
+    /// or `"paper-eq30"`).
+    LongWave(SolitaryVelocity),
+    /// Eq. 29 hump released from rest (`"rest"`): zero velocity, an exactly irrotational
+    /// state that a potential-flow solver can start from without a projection
+    /// (docs/wall-runup-potential-flow.md).
+    Rest,
+    /// The exact irrotational solitary wave of the same height (`"exact"`): surface and
+    /// velocity from [`crate::solitary_exact`] (Clamond & Dutykh 2013), not Eq. 29.
+    Exact,
+}
+
+/// The surface and velocity a solitary scene is filled with (built once per scene).
+enum SolitaryProfile {
+    /// Eq. 29 and a long-wave velocity (`None`: at rest).
+    LongWave(SolitaryWave, Option<SolitaryVelocity>),
+    /// The exact wave.
+    Exact(Box<ExactSolitaryWave>),
+}
+
+impl SolitaryProfile {
+    fn eta(&self, x: Real) -> Real {
+        match self {
+            SolitaryProfile::LongWave(w, _) => w.eta(x),
+            SolitaryProfile::Exact(w) => w.eta(x),
+        }
+    }
+
+    /// Velocity at `(x, z')`, `z'` above the bed (m).
+    fn velocity(&self, x: Real, z: Real) -> Result<Vec2, ExactWaveError> {
+        match self {
+            SolitaryProfile::LongWave(w, Some(form)) => Ok(w.velocity(x, z, *form)),
+            SolitaryProfile::LongWave(_, None) => Ok(Vec2::zeros()),
+            SolitaryProfile::Exact(w) => w.velocity(x, z),
+        }
+    }
 }
 
 impl Initial {
@@ -1082,6 +1122,13 @@ impl CaseFile {
                         format!("expected H/h < 0.8 (solitary waves break near 0.78; a hump with initial.velocity = \"rest\" may be higher), got H = {height} m, h = {depth} m"),
                     );
                 }
+                let exact_max = crate::solitary_exact::MAX_RATIO;
+                if i.velocity.as_deref() == Some("exact") && height >= exact_max * depth {
+                    return c.err(
+                        "initial.height",
+                        format!("expected H/h < {exact_max} with initial.velocity = \"exact\" (the exact-wave solver's range; the highest solitary wave is H/h = 0.833), got H = {height} m, h = {depth} m"),
+                    );
+                }
                 let k = (3.0 * height / (4.0 * depth.powi(3))).sqrt();
                 if !(k.is_finite() && k > 0.0) {
                     return c.err(
@@ -1095,14 +1142,17 @@ impl CaseFile {
                     "crest position x0 in m",
                 )?;
                 let velocity = match i.velocity.as_deref() {
-                    None | Some("consistent") => Some(SolitaryVelocity::Consistent),
-                    Some("paper-eq30") => Some(SolitaryVelocity::PaperEq30),
-                    Some("rest") => None,
+                    None | Some("consistent") => {
+                        SolitaryStart::LongWave(SolitaryVelocity::Consistent)
+                    }
+                    Some("paper-eq30") => SolitaryStart::LongWave(SolitaryVelocity::PaperEq30),
+                    Some("rest") => SolitaryStart::Rest,
+                    Some("exact") => SolitaryStart::Exact,
                     Some(o) => {
                         return c.err(
                             "initial.velocity",
                             format!(
-                                "expected \"consistent\", \"paper-eq30\" or \"rest\", got \"{o}\""
+                                "expected \"consistent\", \"paper-eq30\", \"rest\" or \"exact\", got \"{o}\""
                             ),
                         )
                     }
@@ -1295,7 +1345,8 @@ impl CaseFile {
         let mut p = ParticleSet::new();
         walls.fill(self, l0, &mut p);
         let n_solid = p.len();
-        self.fill_fluid(&walls, l0, &mut p)?;
+        let profile = self.solitary_profile()?;
+        self.fill_fluid(&walls, l0, &mut p, profile.as_ref())?;
         let n_fluid = p.len() - n_solid;
         if n_fluid == 0 {
             return c.err(
@@ -1319,7 +1370,10 @@ impl CaseFile {
                 }
             }
             Initial::Solitary { .. } => {
-                let (i0, tops) = self.solitary_tops(l0);
+                let (i0, tops) = match &profile {
+                    Some(prof) => self.solitary_tops(l0, prof),
+                    None => (0, Vec::new()),
+                };
                 if !tops.is_empty() {
                     let n = tops.len() as i64;
                     for k in 0..p.len() {
@@ -1374,10 +1428,32 @@ impl CaseFile {
         self.site(0, j, l0).y
     }
 
+    /// The surface and velocity of a solitary initial condition (`None` for still water).
+    fn solitary_profile(&self) -> R<Option<SolitaryProfile>> {
+        let Initial::Solitary { wave, velocity, .. } = self.initial else {
+            return Ok(None);
+        };
+        Ok(Some(match velocity {
+            SolitaryStart::LongWave(form) => SolitaryProfile::LongWave(wave, Some(form)),
+            SolitaryStart::Rest => SolitaryProfile::LongWave(wave, None),
+            SolitaryStart::Exact => {
+                let w = ExactSolitaryWave::new(
+                    wave.depth,
+                    wave.height,
+                    wave.x0,
+                    wave.g,
+                    &ExactSolitaryParams::default(),
+                )
+                .or_else(|e| self.ctx().err("initial.velocity", e.to_string()))?;
+                SolitaryProfile::Exact(Box::new(w))
+            }
+        }))
+    }
+
     /// Lattice columns of the solitary rectangles: first column index and, per column, the
     /// highest row centre below `h + eta(x)` (the Dirichlet level; `y0 - l0/2` if none).
-    fn solitary_tops(&self, l0: Real) -> (i64, Vec<Real>) {
-        let Initial::Solitary { bed, wave, .. } = self.initial else {
+    fn solitary_tops(&self, l0: Real, wave: &SolitaryProfile) -> (i64, Vec<Real>) {
+        let Initial::Solitary { bed, wave: w, .. } = self.initial else {
             return (0, Vec::new());
         };
         let (mut i_lo, mut i_hi) = (i64::MAX, i64::MIN);
@@ -1401,7 +1477,7 @@ impl CaseFile {
         let tops = (i_lo..=i_hi)
             .map(|i| {
                 let x = self.site(i, 0, l0).x;
-                let top = self.row_below(bed + wave.depth + wave.eta(x), l0);
+                let top = self.row_below(bed + w.depth + wave.eta(x), l0);
                 if top >= y0 {
                     top
                 } else {
@@ -1412,7 +1488,13 @@ impl CaseFile {
         (i_lo, tops)
     }
 
-    fn fill_fluid(&self, walls: &Walls, l0: Real, p: &mut ParticleSet) -> R<()> {
+    fn fill_fluid(
+        &self,
+        walls: &Walls,
+        l0: Real,
+        p: &mut ParticleSet,
+        profile: Option<&SolitaryProfile>,
+    ) -> R<()> {
         let c = self.ctx();
         let mut owner: HashMap<(i64, i64), usize> = HashMap::new();
         for (k, r) in self.fluid.iter().enumerate() {
@@ -1437,14 +1519,11 @@ impl CaseFile {
                 p.push(s, vel, ParticleKind::Fluid);
                 Ok(())
             };
-            match (self.initial, r) {
+            match (self.initial, r, profile) {
                 (
-                    Initial::Solitary {
-                        bed,
-                        wave,
-                        velocity,
-                    },
+                    Initial::Solitary { bed, wave: w, .. },
                     Region::Rectangle { min, max },
+                    Some(wave),
                 ) => {
                     // Column by column, as `fill_solitary`.
                     let (j0, _) = Self::index_range(min.y, min.y, l0, self.offset.y);
@@ -1453,7 +1532,7 @@ impl CaseFile {
                         if !(x >= min.x && x < max.x) {
                             continue;
                         }
-                        let surf = bed + wave.depth + wave.eta(x);
+                        let surf = bed + w.depth + wave.eta(x);
                         let mut j = j0;
                         loop {
                             let s = self.site(i, j, l0);
@@ -1462,10 +1541,9 @@ impl CaseFile {
                                 break;
                             }
                             if s.y >= min.y {
-                                let v = match velocity {
-                                    Some(form) => wave.velocity(s.x, s.y - bed, form),
-                                    None => Vec2::zeros(),
-                                };
+                                let v = wave
+                                    .velocity(s.x, s.y - bed)
+                                    .or_else(|e| c.err("initial.velocity", e.to_string()))?;
                                 claim(i, j, p, v)?;
                             }
                             j += 1;

@@ -65,12 +65,15 @@
 //!                  (with an --eps list: FILE_e<eps>.csv per amplitude)
 //!   --print DT     status print interval in s (default 0.1)
 //!   --dump T:FILE  write the surface nodes (x, z, phi) at the first step with t >= T
-//!   --ivp tangential|normal|rest
+//!   --ivp tangential|normal|rest|exact
 //!                  tangential (default): phi_s from the tangential MPS
 //!                  velocity; normal (sensitivity variant): phi_s from the Neumann problem with
 //!                  the MPS normal velocity -c eta'/sqrt(1 + eta'^2), its net wall flux removed
 //!                  by the uniform shift eta' -> eta' - (eta(L) - eta(0))/L; rest: phi_s = 0,
-//!                  the hump released from rest (MPS case files: initial.velocity = "rest")
+//!                  the hump released from rest (MPS case files: initial.velocity = "rest");
+//!                  exact: surface and phi_s of the exact irrotational solitary wave
+//!                  (mps_cases::solitary_exact, Clamond & Dutykh 2013; MPS case files:
+//!                  initial.velocity = "exact"), H/h < 0.79
 //! ```
 //!
 //! Examples (the numbers quoted in `docs/wall-runup-potential-flow.md` come from these):
@@ -235,6 +238,7 @@ fn parse_args(args: &[String]) -> Result<Config, String> {
                     "tangential" => Ivp::Tangential,
                     "normal" => Ivp::Normal,
                     "rest" => Ivp::Rest,
+                    "exact" => Ivp::Exact,
                     _ => return Err(format!("--ivp: unknown choice '{val}'")),
                 }
             }
@@ -263,7 +267,11 @@ fn parse_args(args: &[String]) -> Result<Config, String> {
     }
     // A travelling solitary wave breaks near H/h = 0.78; a hump released from rest splits
     // into two lower waves, so it may be higher.
-    let eps_max = if ivp == Ivp::Rest { 2.0 } else { 0.8 };
+    let eps_max = match ivp {
+        Ivp::Rest => 2.0,
+        Ivp::Exact => mps_cases::solitary_exact::MAX_RATIO,
+        _ => 0.8,
+    };
     if eps_list.iter().any(|e| !(0.0..=eps_max).contains(e)) {
         return Err(format!("--eps must be in [0, {eps_max}] for this --ivp"));
     }
@@ -972,6 +980,9 @@ enum Ivp {
     /// phi_s = 0: the hump is released from rest (the MPS case file's
     /// `initial.velocity = "rest"`), the same irrotational IVP in both codes.
     Rest,
+    /// Surface and phi_s of the exact solitary wave (the MPS case file's
+    /// `initial.velocity = "exact"`), the same irrotational IVP in both codes.
+    Exact,
 }
 
 /// Outcome of one time-dependent run.
@@ -998,6 +1009,28 @@ fn run_time(cfg: &Config) -> Result<Summary, String> {
     }
     if cfg.ivp == Ivp::Rest {
         st.phi.iter_mut().for_each(|p| *p = 0.0);
+    }
+    if cfg.ivp == Ivp::Exact && cfg.eps > 0.0 {
+        use mps_cases::solitary_exact::{ExactSolitaryParams, ExactSolitaryWave};
+        let w = ExactSolitaryWave::new(
+            cfg.depth,
+            cfg.eps * cfg.depth,
+            cfg.x0,
+            GRAV,
+            &ExactSolitaryParams::default(),
+        )
+        .map_err(|e| e.to_string())?;
+        println!(
+            "# exact solitary wave: F = c/sqrt(g h) = {:.8} (c = {:.5} m/s; sqrt(g (h + H)) = {:.5} m/s), {:?}",
+            w.froude2().sqrt(),
+            w.celerity(),
+            c,
+            w.info()
+        );
+        for i in 0..=cfg.m {
+            st.z[i] = cfg.depth + w.eta(st.x[i]);
+            st.phi[i] = w.surface_potential(st.x[i]);
+        }
     }
     if cfg.ivp == Ivp::Normal {
         let delta = eta_profile(cfg, cfg.len).0 - eta_profile(cfg, 0.0).0;
