@@ -172,20 +172,81 @@ pub fn xy_plot_with(
                 .fold((f64::INFINITY, 0.0f64), |(a, b), p| {
                     (a.min(p.1), b.max(p.1))
                 });
+            let (ylo, yhi) = (lo / 1.5, hi * 1.5);
+            let at = legend_corner(series, (x0, x1), (ylo.ln(), yhi.ln()), |y| y.ln());
             let chart = builder
-                .build_cartesian_2d(x0..x1, ((lo / 1.5)..(hi * 1.5)).log_scale())
+                .build_cartesian_2d(x0..x1, (ylo..yhi).log_scale())
                 .map_err(|e| anyhow!("{e}"))?;
-            draw_xy(chart, x_label, y_label, series)?;
+            draw_xy(chart, x_label, y_label, series, at)?;
         } else {
+            let at = legend_corner(series, (x0, x1), (y0, y1), |y| y);
             let chart = builder
                 .build_cartesian_2d(x0..x1, y0..y1)
                 .map_err(|e| anyhow!("{e}"))?;
-            draw_xy(chart, x_label, y_label, series)?;
+            draw_xy(chart, x_label, y_label, series, at)?;
         }
         root.present().map_err(|e| anyhow!("{e}"))?;
     }
     std::fs::rename(&tmp, path)?;
     Ok(())
+}
+
+/// The legend corner that hides the least data: the legend box (about 45% of the width and
+/// 5.5% of the height per entry, as drawn at 800 x 520 with 14 px labels) is tried in the four
+/// corners and the middle right, and the one covering the fewest points wins (lines are
+/// sampled 16 times per segment, so a line crossing the box counts too; ties keep the
+/// earlier candidate, upper right first). `ty` maps y to the axis' linear scale.
+fn legend_corner(
+    series: &[Series],
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+    ty: impl Fn(f64) -> f64,
+) -> SeriesLabelPosition {
+    let w = 0.45;
+    let h = (0.055 * series.len() as f64 + 0.03).min(0.9);
+    // Candidate boxes in axis fractions: (x from, y from), y upwards.
+    let candidates = [
+        (SeriesLabelPosition::UpperRight, (1.0 - w, 1.0 - h)),
+        (SeriesLabelPosition::UpperLeft, (0.0, 1.0 - h)),
+        (SeriesLabelPosition::LowerRight, (1.0 - w, 0.0)),
+        (SeriesLabelPosition::LowerLeft, (0.0, 0.0)),
+        (SeriesLabelPosition::MiddleRight, (1.0 - w, 0.5 - 0.5 * h)),
+    ];
+    let mut pts = Vec::new();
+    for s in series {
+        let frac = |p: (f64, f64)| ((p.0 - x0) / (x1 - x0), (ty(p.1) - y0) / (y1 - y0));
+        let q: Vec<(f64, f64)> = s
+            .points
+            .iter()
+            .filter(|p| p.0.is_finite() && p.1.is_finite())
+            .map(|&p| frac(p))
+            .collect();
+        pts.extend(q.iter().copied());
+        if !s.markers {
+            for seg in q.windows(2) {
+                for k in 1..16 {
+                    let t = k as f64 / 16.0;
+                    pts.push((
+                        seg[0].0 + t * (seg[1].0 - seg[0].0),
+                        seg[0].1 + t * (seg[1].1 - seg[0].1),
+                    ));
+                }
+            }
+        }
+    }
+    let covered = |(bx, by): (f64, f64)| {
+        pts.iter()
+            .filter(|p| p.0 >= bx && p.0 <= bx + w && p.1 >= by && p.1 <= by + h)
+            .count()
+    };
+    let mut best = (usize::MAX, SeriesLabelPosition::UpperRight);
+    for (pos, corner) in candidates {
+        let n = covered(corner);
+        if n < best.0 {
+            best = (n, pos);
+        }
+    }
+    best.1
 }
 
 /// Mesh, series and legend of [`xy_plot`] on a chart with either y axis.
@@ -194,6 +255,7 @@ fn draw_xy<'a, DB, Y>(
     x_label: &str,
     y_label: &str,
     series: &[Series],
+    legend_at: SeriesLabelPosition,
 ) -> Result<()>
 where
     DB: DrawingBackend + 'a,
@@ -240,6 +302,7 @@ where
     }
     chart
         .configure_series_labels()
+        .position(legend_at)
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .label_font(("sans-serif", 14))
@@ -394,4 +457,26 @@ pub fn vector_plot(
     }
     std::fs::rename(&tmp, path)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The legend goes where the data is not: a rising line through the upper right corner
+    /// (the old fixed place was the middle right) sends it to the upper left; a falling one,
+    /// to the upper right; a line along the top, to a lower corner.
+    #[test]
+    fn legend_avoids_the_data() {
+        let line = |pts: Vec<(f64, f64)>| vec![Series::line("a", BLACK, pts)];
+        let rising = line(vec![(0.0, 0.0), (1.0, 1.0)]);
+        let pos = legend_corner(&rising, (0.0, 1.0), (0.0, 1.0), |y| y);
+        assert!(matches!(pos, SeriesLabelPosition::UpperLeft), "{pos:?}");
+        let falling = line(vec![(0.0, 1.0), (1.0, 0.0)]);
+        let pos = legend_corner(&falling, (0.0, 1.0), (0.0, 1.0), |y| y);
+        assert!(matches!(pos, SeriesLabelPosition::UpperRight), "{pos:?}");
+        let top = line(vec![(0.0, 0.97), (1.0, 0.97)]);
+        let pos = legend_corner(&top, (0.0, 1.0), (0.0, 1.0), |y| y);
+        assert!(matches!(pos, SeriesLabelPosition::LowerRight), "{pos:?}");
+    }
 }
