@@ -42,7 +42,7 @@ mod motion;
 mod probes;
 pub mod schema;
 
-pub use build::{CaseFile, Initial, Layering, ProbeDef, Region, Surface};
+pub use build::{CaseFile, Initial, Layering, ProbeDef, Region, SolitaryStart, Surface};
 pub use error::CaseFileError;
 pub use motion::CsvTrajectory;
 pub use probes::{ElevationProbe, ExtentProbe, RunUpLine, SurfaceProfile};
