@@ -1795,7 +1795,10 @@ fn solitary_wall_section(d: &mut Doc, rows: &[MetricRow]) {
          the right wall (+ l0/2). References: Camfield & Street (1969) measurements: reference data missing \
          (reference-data/camfield_street_1969/SOURCE.md); the paper's Eq. 32 is its fit to its own MPS results, which it \
          reports within 4.1% of Camfield & Street (the paper's maximum errors against the experiment: MPS 4.1%, SPH 4.5%, \
-         MAC 4.3%). Our errors below are against Eq. 32, not against the experiment. The celerity error is the crest \
+         MAC 4.3%). Our errors below are against Eq. 32, not against the experiment. How good a target Eq. 32 is: the \
+         converged potential-flow run-up of the exact irrotational solitary wave in this tank (section \
+         \"Verification: the exact solitary wave on the wall\" below) lies within 2% of Eq. 32 for H/h <= 0.50 and \
+         3.0% / 7.5% above it at H/h = 0.55 / 0.60. The celerity error is the crest \
          speed over the tank's 0.22-0.26 s window against sqrt(g (h + H)); it is dominated by the reflection of the \
          wave front, which touches the wall at t = 0. The celerity measurement proper is the case `solitary-flume`: the same \
          wave, spacing and solver in a 10 m flume with the crest at 3.5 m, crest speed over a ~1.3 s window (table below; \
