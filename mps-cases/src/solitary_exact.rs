@@ -140,17 +140,8 @@ pub struct ExactSolitaryWave {
     pub x0: Real,
     /// Gravity `g` (m/s^2).
     pub g: Real,
-    /// `F^2 = c^2 / (g h)`.
-    froude2: Real,
-    /// Mean of eta over the box, `eta0`.
-    eta0: Real,
-    /// Mode spacing `pi / L`.
-    dk: Real,
-    /// `2 eta_m / sinh k_m`, m = 1..=K.
-    coef: Vec<Real>,
-    /// Box half-length `L` in xi; `x(L) = (1 + eta0) L`.
-    half_length: Real,
-    info: ExactSolitaryInfo,
+    /// The dimensionless solution (units of h, g = 1).
+    sol: Babenko,
 }
 
 /// The map `z(zeta)` and `z_zeta` at one point.
@@ -189,34 +180,28 @@ impl ExactSolitaryWave {
         if n < 256 || !n.is_power_of_two() {
             return Err(ExactWaveError::Modes(n));
         }
-        let s = solve_babenko(a, params)?;
         Ok(Self {
             depth,
             height,
             x0,
             g,
-            froude2: s.froude2,
-            eta0: s.eta0,
-            dk: s.dk,
-            coef: s.coef,
-            half_length: s.half_length,
-            info: s.info,
+            sol: solve_babenko(a, params)?,
         })
     }
 
     /// `F^2 = c^2 / (g h)`.
     pub fn froude2(&self) -> Real {
-        self.froude2
+        self.sol.froude2
     }
 
     /// Phase speed `c = F sqrt(g h)` (m/s).
     pub fn celerity(&self) -> Real {
-        (self.froude2 * self.g * self.depth).sqrt()
+        (self.sol.froude2 * self.g * self.depth).sqrt()
     }
 
     /// How the solution was reached.
     pub fn info(&self) -> ExactSolitaryInfo {
-        self.info
+        self.sol.info
     }
 
     /// `sqrt(g h)` (m/s).
@@ -233,12 +218,12 @@ impl ExactSolitaryWave {
         // Recurrences in m for the trigonometric and exponential factors, re-seeded every 32
         // modes so the rounding never grows past ~32 ulp.
         let (mut zr, mut zi, mut dr, mut di) = (0.0, 0.0, 0.0, 0.0);
-        let (step_s, step_c) = (self.dk * xi).sin_cos();
-        let step_e = (self.dk * s1).exp();
+        let (step_s, step_c) = (self.sol.dk * xi).sin_cos();
+        let step_e = (self.sol.dk * s1).exp();
         let (mut sn, mut cs, mut e) = (0.0, 1.0, 1.0);
-        for (idx, &c) in self.coef.iter().enumerate() {
+        for (idx, &c) in self.sol.coef.iter().enumerate() {
             let m = idx + 1;
-            let k = m as Real * self.dk;
+            let k = m as Real * self.sol.dk;
             if idx % 32 == 0 {
                 let (s_, c_) = (k * xi).sin_cos();
                 sn = s_;
@@ -256,22 +241,22 @@ impl ExactSolitaryWave {
             dr += c * k * ch * cs;
             di -= c * k * sh * sn;
         }
-        let z = zeta + self.eta0 * (zeta + C64::new(0.0, 1.0)) + C64::new(zr, zi);
-        let dz = C64::new(1.0 + self.eta0 + dr, di);
+        let z = zeta + self.sol.eta0 * (zeta + C64::new(0.0, 1.0)) + C64::new(zr, zi);
+        let dz = C64::new(1.0 + self.sol.eta0 + dr, di);
         MapPoint { z, dz }
     }
 
     /// Conformal pre-image `xi` of the surface point at dimensionless `X`, or `None` beyond
     /// the box (where the wave is below 1e-17 h).
     fn surface_xi(&self, xx: Real) -> Option<Real> {
-        let l = self.half_length;
-        let x_max = (1.0 + self.eta0) * l;
+        let l = self.sol.info.half_length;
+        let x_max = (1.0 + self.sol.eta0) * l;
         if !(xx.abs() < x_max) {
             return None;
         }
         // x(xi, 0) is increasing (x_xi = 1 + C eta > 0): bracketed Newton.
         let (mut lo, mut hi) = (-l, l);
-        let mut xi = xx / (1.0 + self.eta0);
+        let mut xi = xx / (1.0 + self.sol.eta0);
         for _ in 0..200 {
             let p = self.map(C64::new(xi, 0.0));
             let f = p.z.re - xx;
@@ -306,15 +291,17 @@ impl ExactSolitaryWave {
     /// surface; beyond the box it is continued by its constant limits.
     pub fn surface_potential(&self, x: Real) -> Real {
         let xx = (x - self.x0) / self.depth;
-        let f = self.froude2.sqrt();
+        let f = self.sol.froude2.sqrt();
         let phi = match self.surface_xi(xx) {
             Some(xi) => f * (self.map(C64::new(xi, 0.0)).z.re - xi),
-            None => {
-                let l = self.half_length;
-                f * self.eta0 * l * xx.signum()
-            }
+            None => self.far_potential(xx),
         };
         phi * self.depth * self.u0()
+    }
+
+    /// Dimensionless potential beyond the box at `X`: the limits `+-F (x - xi)(L) = +-F eta0 L`.
+    fn far_potential(&self, xx: Real) -> Real {
+        self.sol.froude2.sqrt() * self.sol.eta0 * self.sol.info.half_length * xx.signum()
     }
 
     /// Pre-image `zeta` of the point `(x, z')`, `z'` = height above the bed (both m).
@@ -348,7 +335,7 @@ impl ExactSolitaryWave {
             return Ok(Vec2::zeros());
         };
         let p = self.map(zeta);
-        let f = self.froude2.sqrt();
+        let f = self.sol.froude2.sqrt();
         let w = f * (C64::new(1.0, 0.0) - p.dz.inv());
         Ok(Vec2::new(w.re, -w.im) * self.u0())
     }
@@ -358,24 +345,25 @@ impl ExactSolitaryWave {
     pub fn potential(&self, x: Real, zb: Real) -> Result<Real, ExactWaveError> {
         let Some(zeta) = self.preimage(x, zb)? else {
             let xx = (x - self.x0) / self.depth;
-            return Ok(self.froude2.sqrt()
-                * self.eta0
-                * self.half_length
-                * xx.signum()
-                * self.depth
-                * self.u0());
+            return Ok(self.far_potential(xx) * self.depth * self.u0());
         };
         let p = self.map(zeta);
-        Ok(self.froude2.sqrt() * (p.z - zeta).re * self.depth * self.u0())
+        Ok(self.sol.froude2.sqrt() * (p.z - zeta).re * self.depth * self.u0())
     }
 }
 
+/// The solution in units of h (g = 1); the box half-length `L` in xi is `info.half_length`,
+/// and `x(L) = (1 + eta0) L`.
+#[derive(Clone, Debug, PartialEq)]
 struct Babenko {
+    /// `F^2 = c^2 / (g h)`.
     froude2: Real,
+    /// Mean of eta over the box, `eta0`.
     eta0: Real,
+    /// Mode spacing `pi / L`.
     dk: Real,
+    /// `2 eta_m / sinh k_m`, m = 1..=K.
     coef: Vec<Real>,
-    half_length: Real,
     info: ExactSolitaryInfo,
 }
 
@@ -392,6 +380,17 @@ fn decay_rate(f2: Real) -> Real {
         }
     }
     0.5 * (lo + hi)
+}
+
+/// `F^2 = 1 + 3 P / M` from eta and `C eta` on the grid (the module header's identity;
+/// `x_xi = 1 + C eta`; the common factor dxi cancels).
+fn froude2_identity(eta: &[Real], c_eta: &[Real]) -> Real {
+    let (mut m0, mut p0) = (0.0, 0.0);
+    for (&e, &c) in eta.iter().zip(c_eta) {
+        m0 += e * (1.0 + c);
+        p0 += 0.5 * (1.0 + c) * e * e;
+    }
+    1.0 + 3.0 * p0 / m0
 }
 
 fn solve_babenko(a: Real, params: &ExactSolitaryParams) -> Result<Babenko, ExactWaveError> {
@@ -452,19 +451,13 @@ fn solve_babenko(a: Real, params: &ExactSolitaryParams) -> Result<Babenko, Exact
         }
         fft.forward(out);
     };
-    let mut f2 = f2_guess;
     let mut change = Real::INFINITY;
     let mut iterations = 0;
     while iterations < params.max_iterations {
         iterations += 1;
         transform(&|j| eta[j], &mut eh);
         apply_c(&eh, &mut buf, &mut c_eta);
-        let (mut m0, mut p0) = (0.0, 0.0);
-        for j in 0..n {
-            m0 += eta[j] * (1.0 + c_eta[j]);
-            p0 += 0.5 * (1.0 + c_eta[j]) * eta[j] * eta[j];
-        }
-        f2 = 1.0 + 3.0 * p0 / m0;
+        let f2 = froude2_identity(&eta, &c_eta);
         // N(eta) = C(eta^2)/2 + eta C(eta), in Fourier space.
         transform(&|j| eta[j] * eta[j], &mut nl);
         transform(&|j| eta[j] * c_eta[j], &mut buf);
@@ -509,12 +502,7 @@ fn solve_babenko(a: Real, params: &ExactSolitaryParams) -> Result<Babenko, Exact
     // Final F^2 and residual of the Babenko equation, L eta - N(eta).
     transform(&|j| eta[j], &mut eh);
     apply_c(&eh, &mut buf, &mut c_eta);
-    let (mut m0, mut p0) = (0.0, 0.0);
-    for j in 0..n {
-        m0 += eta[j] * (1.0 + c_eta[j]);
-        p0 += 0.5 * (1.0 + c_eta[j]) * eta[j] * eta[j];
-    }
-    f2 = if m0 > 0.0 { 1.0 + 3.0 * p0 / m0 } else { f2 };
+    let f2 = froude2_identity(&eta, &c_eta);
     let mut c_eta2 = vec![0.0; n];
     transform(&|j| eta[j] * eta[j], &mut nl);
     apply_c(&nl, &mut buf, &mut c_eta2);
@@ -543,7 +531,6 @@ fn solve_babenko(a: Real, params: &ExactSolitaryParams) -> Result<Babenko, Exact
         eta0,
         dk,
         coef,
-        half_length: l,
         info: ExactSolitaryInfo {
             iterations,
             change,

@@ -810,8 +810,9 @@ pub fn render(
         let m = mps_cases::landslide::eta_self_convergence(&c.tables, &f.tables);
         rows.extend(rows_of(k, res_label, &m));
     }
-    HUMP_REST.score(&mut rows)?;
-    SOLITARY_WALL_EXACT.score(&mut rows)?;
+    for check in &POTENTIAL_FLOW_CHECKS {
+        check.score(&mut rows)?;
+    }
     write_atomic(&out.join("metrics.csv"), &metrics_csv(&rows)?)?;
     let (base, _refined): (Vec<_>, Vec<_>) = runs.into_iter().partition(|(k, _)| k.refine == 1);
     let base_rows: Vec<MetricRow> = rows
@@ -837,8 +838,9 @@ pub fn render(
             .res_label(res_label)
         })
         .collect();
-    HUMP_REST.section(&mut doc, out, &rows, &labels, false)?;
-    SOLITARY_WALL_EXACT.section(&mut doc, out, &rows, &labels, true)?;
+    for check in &POTENTIAL_FLOW_CHECKS {
+        check.section(&mut doc, out, &rows, &labels)?;
+    }
     convergence::section(&mut doc, &rows, &labels, spec.profile == Profile::Nightly);
     check_section(&mut doc, &rows);
     timing.elapsed_s = started.elapsed().as_secs_f64();
@@ -875,6 +877,9 @@ struct PotentialFlowCheck {
     text: &'static str,
     /// Figure file, title and caption.
     figure: (&'static str, &'static str, &'static str),
+    /// Whether the paper's Eq. 32 applies (a travelling solitary wave of height H) and is
+    /// shown beside the reference.
+    eq32: bool,
 }
 
 const HUMP_REST: PotentialFlowCheck = PotentialFlowCheck {
@@ -897,6 +902,7 @@ const HUMP_REST: PotentialFlowCheck = PotentialFlowCheck {
         "Verification: run-up of the hump released from rest",
         "Run-up R/h of the hump released from rest: the potential-flow solution of the same IVP and the MPS at each resolution",
     ),
+    eq32: false,
 };
 
 const SOLITARY_WALL_EXACT: PotentialFlowCheck = PotentialFlowCheck {
@@ -919,7 +925,11 @@ const SOLITARY_WALL_EXACT: PotentialFlowCheck = PotentialFlowCheck {
         "Verification: run-up of the exact solitary wave on the wall",
         "Run-up R/h of the exact solitary wave on the vertical wall: the potential-flow solution of the same IVP, the paper's Eq. 32, and the MPS at each resolution",
     ),
+    eq32: true,
 };
+
+/// The verification cases scored against potential flow, in report order.
+const POTENTIAL_FLOW_CHECKS: [PotentialFlowCheck; 2] = [HUMP_REST, SOLITARY_WALL_EXACT];
 
 impl PotentialFlowCheck {
     /// `(sweep label, R (m), R/h)` per member.
@@ -965,8 +975,8 @@ impl PotentialFlowCheck {
         out: &Path,
         rows: &[MetricRow],
         labels: &[String],
-        eq32: bool,
     ) -> Result<()> {
+        let eq32 = self.eq32;
         let reference = self.reference()?;
         let value = |label: &str, res: &str| {
             rows.iter()

@@ -18,14 +18,10 @@ use std::process::Command;
 
 const DEPTH: f64 = 0.5;
 
-/// The potential-flow run-up R (m) of the hump with `panels` surface panels, from the
-/// solver's `RESULT` line.
-fn potential_flow_runup(panels: &str) -> f64 {
+/// Runs the potential-flow solver with `args` (it must succeed); its standard output.
+fn bem(args: &[&str]) -> String {
     let out = Command::new(env!("CARGO_BIN_EXE_bem_wall_runup"))
-        .args([
-            "--ivp", "rest", "--eps", "0.75", "--m", panels, "--smooth", "10",
-        ])
-        .args(["--tend", "1.2", "--print", "100"])
+        .args(args)
         .output()
         .expect("runs the potential-flow solver");
     assert!(
@@ -33,7 +29,12 @@ fn potential_flow_runup(panels: &str) -> f64 {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let text = String::from_utf8_lossy(&out.stdout);
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// The number after `key` (e.g. `"  R = "`) on the solver's `RESULT` line, which must report
+/// a run that passed its maximum.
+fn result_value(text: &str, key: &str) -> f64 {
     let line = text
         .lines()
         .find(|l| l.starts_with("RESULT"))
@@ -42,31 +43,44 @@ fn potential_flow_runup(panels: &str) -> f64 {
         !line.contains("STOPPED") && !line.contains("not yet passed"),
         "{line}"
     );
-    line.split("  R = ")
+    line.split(key)
         .nth(1)
         .and_then(|s| s.split(' ').next())
         .and_then(|s| s.parse::<f64>().ok())
-        .unwrap_or_else(|| panic!("no R in: {line}"))
+        .unwrap_or_else(|| panic!("no '{key}' in: {line}"))
 }
 
-/// The MPS run-up R (m) of the same hump at `resolution`.
-fn mps_runup(resolution: f64) -> f64 {
-    // The shipped verification file's H/h = 0.75 member (H = 0.375 m, at rest, to 1.2 s).
-    let path = casefile::shipped_dir().join("verification/hump-rest.toml");
-    let case = casefile::load(&path)
-        .and_then(|f| f.member("H/h=0.75"))
-        .expect("hump case");
+/// The `R_over_h_200_panels` column (the fourth) of the reference CSV row for `hh`.
+fn filed_200_panels(csv: &str, hh: &str) -> f64 {
+    csv.lines()
+        .find(|l| l.starts_with(&format!("{hh},")))
+        .and_then(|row| row.split(',').nth(3))
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no R/h at 200 panels for H/h = {hh} in the reference"))
+}
+
+/// The MPS run-up R (m) of `case` at `resolution`.
+fn mps_runup(case: &casefile::CaseFile, resolution: f64) -> f64 {
     let opts = RunOptions {
         resolution,
         ..RunOptions::default()
     };
-    let out = run_case(&case, &opts, |_, _| {}).expect("runs");
+    let out = run_case(case, &opts, |_, _| {}).expect("runs");
     assert!(out.error.is_none(), "{:?}", out.error);
     out.metrics
         .iter()
         .find(|m| m.metric.starts_with("runup_max"))
         .unwrap_or_else(|| panic!("no runup_max in {:?}", out.metrics))
         .value
+}
+
+/// The potential-flow run-up R (m) of the hump with `panels` surface panels.
+fn potential_flow_runup(panels: &str) -> f64 {
+    let args = [
+        "--ivp", "rest", "--eps", "0.75", "--m", panels, "--smooth", "10", "--tend", "1.2",
+        "--print", "100",
+    ];
+    result_value(&bem(&args), "  R = ")
 }
 
 /// Resolution 1 and 2 (about 5 s and 30 s on one core). Both lie below the potential-flow
@@ -88,22 +102,19 @@ fn hump_from_rest_converges_to_potential_flow() {
     // The report's reference file must be what this solver computes (its 200-panel column,
     // to its quoted uncertainty of 1e-4 in R/h).
     let csv = include_str!("../../reference-data/potential_flow_hump_rest/runup.csv");
-    let row = csv
-        .lines()
-        .find(|l| l.starts_with("0.75,"))
-        .expect("the H/h = 0.75 row");
-    let filed: f64 = row
-        .split(',')
-        .nth(3)
-        .and_then(|v| v.parse().ok())
-        .expect("R/h at 200 panels");
+    let filed = filed_200_panels(csv, "0.75");
     assert!(
         (r_bem_fine / DEPTH - filed).abs() < 1e-4,
         "{} vs {filed}",
         r_bem_fine / DEPTH
     );
-    let e1 = mps_runup(1.0) / r_bem - 1.0;
-    let e2 = mps_runup(2.0) / r_bem - 1.0;
+    // The shipped verification file's H/h = 0.75 member (H = 0.375 m, at rest, to 1.2 s).
+    let path = casefile::shipped_dir().join("verification/hump-rest.toml");
+    let case = casefile::load(&path)
+        .and_then(|f| f.member("H/h=0.75"))
+        .expect("hump case");
+    let e1 = mps_runup(&case, 1.0) / r_bem - 1.0;
+    let e2 = mps_runup(&case, 2.0) / r_bem - 1.0;
     eprintln!("MPS vs potential flow: resolution 1 {e1:+.4}, resolution 2 {e2:+.4}");
     assert!(e1.abs() < 0.08, "resolution 1: {e1:+.4}");
     assert!(e2.abs() < 0.04, "resolution 2: {e2:+.4}");
@@ -123,21 +134,10 @@ fn hump_from_rest_converges_to_potential_flow() {
 #[test]
 fn exact_solitary_wave_travels_unchanged_in_potential_flow() {
     use mps_cases::solitary_exact::{ExactSolitaryParams, ExactSolitaryWave};
-    let out = Command::new(env!("CARGO_BIN_EXE_bem_wall_runup"))
-        .args([
-            "--mode", "flume", "--ivp", "exact", "--eps", "0.6", "--len", "8",
-        ])
-        .args([
-            "--x0", "2.5", "--m", "320", "--tend", "0.6", "--print", "100",
-        ])
-        .output()
-        .expect("runs the potential-flow solver");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8_lossy(&out.stdout);
+    let text = bem(&[
+        "--mode", "flume", "--ivp", "exact", "--eps", "0.6", "--len", "8", "--x0", "2.5", "--m",
+        "320", "--tend", "0.6", "--print", "100",
+    ]);
     // Crest table: "t  x_c  eta_c/h" lines after "# crest:".
     let crest: Vec<f64> = text
         .lines()
@@ -172,46 +172,6 @@ fn exact_solitary_wave_travels_unchanged_in_potential_flow() {
     );
 }
 
-/// The R/h of the shipped reference `reference-data/potential_flow_solitary_wall/runup.csv`
-/// (`R_over_h_200_panels` column) for the member `H/h`, and what the solver computes now.
-fn exact_wall_runup(eps: &str) -> (f64, f64) {
-    let out = Command::new(env!("CARGO_BIN_EXE_bem_wall_runup"))
-        .args([
-            "--ivp", "exact", "--eps", eps, "--m", "200", "--smooth", "2",
-        ])
-        .args(["--regrid", "5", "--print", "100"])
-        .output()
-        .expect("runs the potential-flow solver");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let text = String::from_utf8_lossy(&out.stdout);
-    let line = text
-        .lines()
-        .find(|l| l.starts_with("RESULT"))
-        .unwrap_or_else(|| panic!("no RESULT line in:\n{text}"));
-    assert!(
-        !line.contains("STOPPED") && !line.contains("not yet passed"),
-        "{line}"
-    );
-    let computed: f64 = line
-        .split("  R/h = ")
-        .nth(1)
-        .and_then(|s| s.split(' ').next())
-        .and_then(|s| s.parse().ok())
-        .unwrap_or_else(|| panic!("no R/h in: {line}"));
-    let csv = include_str!("../../reference-data/potential_flow_solitary_wall/runup.csv");
-    let filed: f64 = csv
-        .lines()
-        .find(|l| l.starts_with(&format!("{eps},")))
-        .and_then(|row| row.split(',').nth(3))
-        .and_then(|v| v.parse().ok())
-        .unwrap_or_else(|| panic!("no {eps} row in the reference"));
-    (filed, computed)
-}
-
 /// The exact solitary wave of H/h = 0.40 on the wall (`solitary-wall-exact`, member
 /// `H/h=0.40`): the MPS started from it must converge to the potential-flow run-up of the
 /// same IVP. Measured 2026-12-19 (closure none): potential flow R/h = 0.91070 (400 panels;
@@ -220,28 +180,23 @@ fn exact_wall_runup(eps: &str) -> (f64, f64) {
 /// within 4%, and the error must shrink.
 #[test]
 fn exact_solitary_wave_on_the_wall_converges_to_potential_flow() {
-    let (filed, computed) = exact_wall_runup("0.40");
+    let computed = result_value(
+        &bem(&[
+            "--ivp", "exact", "--eps", "0.40", "--m", "200", "--smooth", "2", "--regrid", "5",
+            "--print", "100",
+        ]),
+        "  R/h = ",
+    );
+    let csv = include_str!("../../reference-data/potential_flow_solitary_wall/runup.csv");
+    let filed = filed_200_panels(csv, "0.40");
     // The shipped reference is what the solver computes (to its quoted uncertainty, 1e-3).
     assert!((filed - computed).abs() < 1e-3, "{filed} vs {computed}");
     let r_bem = computed * DEPTH;
     let case = mps_cases::solitary_wall_exact()
         .member("H/h=0.40")
         .expect("member");
-    let run = |resolution: f64| {
-        let opts = RunOptions {
-            resolution,
-            ..RunOptions::default()
-        };
-        let out = run_case(&case, &opts, |_, _| {}).expect("runs");
-        assert!(out.error.is_none(), "{:?}", out.error);
-        out.metrics
-            .iter()
-            .find(|m| m.metric.starts_with("runup_max"))
-            .unwrap_or_else(|| panic!("no runup_max in {:?}", out.metrics))
-            .value
-    };
-    let e1 = run(1.0) / r_bem - 1.0;
-    let e2 = run(2.0) / r_bem - 1.0;
+    let e1 = mps_runup(&case, 1.0) / r_bem - 1.0;
+    let e2 = mps_runup(&case, 2.0) / r_bem - 1.0;
     eprintln!("exact wave, MPS vs potential flow: resolution 1 {e1:+.4}, resolution 2 {e2:+.4}");
     assert!(e1.abs() < 0.08, "resolution 1: {e1:+.4}");
     assert!(e2.abs() < 0.04, "resolution 2: {e2:+.4}");
