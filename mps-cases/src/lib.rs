@@ -179,7 +179,25 @@ pub fn all_cases() -> Vec<Box<dyn Case>> {
         Box::new(landslide::Landslide::default()),
         Box::new(hump_rest()),
         Box::new(solitary_wall_exact()),
+        Box::new(solitary_slope_exact()),
     ]
+}
+
+/// The shipped verification case file `cases/verification/solitary-slope-exact.toml`.
+pub const SOLITARY_SLOPE_EXACT_FILE: &str =
+    include_str!("../cases/verification/solitary-slope-exact.toml");
+
+/// Verification case `solitary-slope-exact` (not in the paper): the `solitary-slope` channel
+/// and sweep (H = 0.2 m, h = 0.5-1.0 m, 45-degree slope) started from the exact irrotational
+/// solitary wave ([`solitary_exact`]) instead of Eq. 29 with a long-wave velocity. A
+/// potential-flow solver solves the same initial-value problem (`bem_slope_runup`); the
+/// metrics are the case file's (`runup_max[h=...]`, m), scored against it.
+pub fn solitary_slope_exact() -> casefile::CaseFile {
+    casefile::shipped(
+        "verification/solitary-slope-exact.toml",
+        SOLITARY_SLOPE_EXACT_FILE,
+    )
+    .expect("the shipped verification file is valid (tested)")
 }
 
 /// The shipped verification case file `cases/verification/solitary-wall-exact.toml`.

@@ -86,6 +86,14 @@
 //!     Eng. 7(1), 8), compiling 359 impulse- and solitary-wave run-ups on 10-90 degree
 //!     slopes, state in their abstract that commonly applied literature equations may
 //!     underestimate run-up (full text not checked here).
+//!   * *The inviscid run-up of a true solitary wave* on this slope lies as far above Eq. 33:
+//!     a fully nonlinear potential-flow computation (`bem_slope_runup`, boundary elements;
+//!     reference-data/potential_flow_solitary_slope/, converged to 5e-4 in R/h) of the exact
+//!     solitary wave of H = 0.2 m in this channel gives R/h = 1.064, 0.848, 0.706, 0.606,
+//!     0.532, 0.474 at h = 0.5 ... 1.0 m, +69% ... +54% over Eq. 33 (context metric
+//!     `slope_runup_R_over_h_potential_flow_exact_ref`; the verification case
+//!     `solitary-slope-exact` runs the MPS from that wave, docs/slope-runup-potential-flow.md).
+//!     No converged inviscid solver can approach Eq. 33 for these waves.
 //!   * *The measurement* is not the cause: the 2-layer film criterion (`_2layers`) lowers R
 //!     by 0-5% only (+44..+55% against Eq. 33, closure none), so thin swash films do not
 //!     carry the excess.
@@ -196,6 +204,22 @@ pub fn key(name: &str, depth: Real) -> String {
 /// crest to where 95 % of one half's area is contained, `2.12 = atanh(0.95) sqrt(4/3)`.)
 pub fn wavelength_eq34(depth: Real, height: Real) -> Real {
     2.12 * depth * (depth / height).sqrt()
+}
+
+/// The potential-flow reference of the verification case `solitary-slope-exact` (compiled in):
+/// `H_over_h, depth_m, R_over_h, ...` per depth.
+pub const POTENTIAL_FLOW_CSV: &str =
+    include_str!("../../reference-data/potential_flow_solitary_slope/runup.csv");
+
+/// The inviscid (potential-flow) run-up R/h of the exact solitary wave of height `height` on
+/// this 45-degree slope at still depth `depth`, from [`POTENTIAL_FLOW_CSV`]; `None` when the
+/// reference has no row for that depth and height (it holds H = 0.2 m, h = 0.5 ... 1.0 m).
+pub fn potential_flow_exact_r_over_h(depth: Real, height: Real) -> Option<Real> {
+    POTENTIAL_FLOW_CSV.lines().skip(1).find_map(|row| {
+        let mut f = row.split(',').map(|v| v.trim().parse::<Real>());
+        let (hh, d, r) = (f.next()?.ok()?, f.next()?.ok()?, f.next()?.ok()?);
+        ((d - depth).abs() < 1e-9 && (hh * d - height).abs() < 1e-4).then_some(r)
+    })
 }
 
 /// Mueller's Eq. 33: `R/h = 1.25 (pi/(2 beta))^0.2 (H/h)^1.25 (H/L)^-0.15`, beta in rad, L from
@@ -480,6 +504,17 @@ impl SolitarySlope {
                         "context only: Eq. 33 with L = 2 x Eq. 34 = 4.24 h sqrt(h/H), the whole \
                          length holding 95% of the sech^2 area (Eq. 34 is its half)",
                     ));
+                    if let Some(pf) = potential_flow_exact_r_over_h(h, self.height) {
+                        out.push(Metric::against(
+                            &key("slope_runup_R_over_h_potential_flow_exact_ref", h),
+                            r,
+                            pf,
+                            "1",
+                            "context only: inviscid run-up of the exact solitary wave of this H on \
+                             this slope (potential flow; reference-data/potential_flow_solitary_slope/\
+                             SOURCE.md), not of this case's Eq. 29 long-wave start",
+                        ));
+                    }
                     out.push(Metric::against(
                         &key("slope_runup_R_over_h_wall_eq32_ref", h),
                         r,

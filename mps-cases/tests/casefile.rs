@@ -943,3 +943,62 @@ fn exact_solitary_start() {
     let bad = replace(text, "velocity = \"exact\"", "velocity = \"fenton\"");
     assert_err(&load_err(&bad), "initial.velocity", "\"exact\"");
 }
+
+/// The slope verification file is the shipped solitary-slope file with the exact wave: the
+/// same walls and dummies (bit for bit), every fluid particle under the exact surface with the
+/// exact velocity at its position, and fluid only on the fluid side of the slope.
+#[test]
+fn exact_solitary_start_on_the_slope() {
+    use mps_cases::solitary_exact::{ExactSolitaryParams, ExactSolitaryWave};
+    let exact = casefile::from_str(
+        mps_cases::SOLITARY_SLOPE_EXACT_FILE,
+        "slope-exact.toml",
+        Path::new("."),
+    )
+    .and_then(|c| c.build_scene(1.0))
+    .expect("exact slope scene");
+    let shipped = casefile::from_str(
+        mps_cases::solitary_slope::CASE_FILE,
+        "slope.toml",
+        Path::new("."),
+    )
+    .and_then(|c| c.build_scene(1.0))
+    .expect("shipped slope scene");
+    let solid = |s: &mps_cases::Scene| -> Vec<(u64, u64, String)> {
+        let p = &s.particles;
+        (0..p.len())
+            .filter(|&i| p.kind[i] != mps_core::ParticleKind::Fluid)
+            .map(|i| {
+                (
+                    p.pos[i].x.to_bits(),
+                    p.pos[i].y.to_bits(),
+                    format!("{:?}", p.kind[i]),
+                )
+            })
+            .collect()
+    };
+    assert_eq!(solid(&exact), solid(&shipped), "walls and dummies differ");
+    let w = ExactSolitaryWave::new(0.5, 0.2, 1.2, 9.81, &ExactSolitaryParams::default()).unwrap();
+    let x_toe = 3.0 - 1.0 / 60.0;
+    let p = &exact.particles;
+    let mut checked = 0;
+    for i in 0..p.len() {
+        if p.kind[i] != mps_core::ParticleKind::Fluid {
+            continue;
+        }
+        let r = p.pos[i];
+        assert!(
+            r.y < 0.5 + w.eta(r.x),
+            "particle above the surface at {r:?}"
+        );
+        assert!(r.y > r.x - x_toe, "particle inside the slope at {r:?}");
+        let v = w.velocity(r.x, r.y).unwrap();
+        assert!(
+            (p.vel[i] - v).norm() < 1e-13,
+            "{r:?}: {:?} vs {v:?}",
+            p.vel[i]
+        );
+        checked += 1;
+    }
+    assert!(checked > 1500, "{checked} fluid particles");
+}

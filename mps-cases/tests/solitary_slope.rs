@@ -247,3 +247,20 @@ fn paper_resolution_h050_and_sweep() {
         assert!(out.error.is_none(), "{:?}", out.error);
     }
 }
+
+/// The potential-flow reference holds every depth of the sweep at H = 0.2 m, and only those.
+#[test]
+fn potential_flow_reference_covers_the_sweep() {
+    use mps_cases::solitary_slope::{potential_flow_exact_r_over_h, WAVE_HEIGHT};
+    for h in [0.5, 0.6, 0.7, 0.8, 0.9, 1.0] {
+        let r = potential_flow_exact_r_over_h(h, WAVE_HEIGHT).expect("row for every depth");
+        // sanity range of the file (catches a swapped column): above the linear standing-wave
+        // limit 2H/h, below 3H/h
+        assert!(
+            r > 2.0 * WAVE_HEIGHT / h && r < 3.0 * WAVE_HEIGHT / h,
+            "h = {h}: {r}"
+        );
+    }
+    assert!(potential_flow_exact_r_over_h(0.55, WAVE_HEIGHT).is_none());
+    assert!(potential_flow_exact_r_over_h(0.5, 0.1).is_none());
+}

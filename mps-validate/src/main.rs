@@ -50,8 +50,8 @@ enum Command {
     /// Run one case and write DIR/metrics.csv and DIR/probes/*.csv.
     Run {
         /// Case name (still-water, solitary-wall = the H/h sweep, solitary-wall-eq30,
-        /// solitary-flume, solitary-slope, landslide; hump-rest and solitary-wall-exact = the
-        /// verification sweeps against potential flow) or a TOML case file
+        /// solitary-flume, solitary-slope, landslide; hump-rest, solitary-wall-exact and
+        /// solitary-slope-exact = the verification sweeps against potential flow) or a TOML case file
         /// (docs/case-format.md).
         case: String,
         /// Turbulence closure: none, constant, mixing-length, k-epsilon (default: none, or

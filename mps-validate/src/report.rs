@@ -210,6 +210,9 @@ pub fn matrix(profile: Profile) -> Vec<RunKey> {
     // The same for the exact solitary wave on the wall (the inviscid yardstick of R/h).
     keys.push(key("solitary-wall-exact", ClosureSpec::None, ho, 1));
     keys.push(key("solitary-wall-exact", ClosureSpec::None, ho, 2));
+    // And on the 45-degree slope (the inviscid yardstick of the slope run-up).
+    keys.push(key("solitary-slope-exact", ClosureSpec::None, ho, 1));
+    keys.push(key("solitary-slope-exact", ClosureSpec::None, ho, 2));
     if profile == Profile::Nightly {
         let base: Vec<RunKey> = keys.iter().filter(|k| k.refine == 1).cloned().collect();
         for k in &base {
@@ -859,9 +862,37 @@ pub fn render(
     Ok(())
 }
 
-/// A verification case scored against this project's potential-flow solver
-/// (`bem_wall_runup`) for the same initial-value problem: reference CSV (columns
-/// `H/h, depth_m, R_over_h, ...`), report text and figure.
+/// The empirical formula a potential-flow check shows beside its reference.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum PotentialFlowFormula {
+    /// None applies (the hump released from rest is not a travelling wave).
+    None,
+    /// The paper's Eq. 32 (wall run-up of a solitary wave of height H).
+    Eq32,
+    /// Mueller's Eq. 33 with Eq. 34's L on the 45-degree slope, H = 0.2 m.
+    Mueller,
+}
+
+/// How the sweep members of a potential-flow check are named and plotted.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum PotentialFlowMember {
+    /// By the amplitude ratio (`H/h=0.40`), plotted against H/h.
+    Ratio,
+    /// By the still depth (`h=0.50`), plotted against h (m).
+    Depth,
+}
+
+/// One row of a potential-flow reference: sweep label, abscissa, R (m), R/h.
+struct PotentialFlowRow {
+    label: String,
+    x: f64,
+    r: f64,
+    r_over_h: f64,
+}
+
+/// A verification case scored against this project's potential-flow solvers
+/// (`bem_wall_runup`, `bem_slope_runup`) for the same initial-value problem: reference CSV
+/// (columns `H/h, depth_m, R_over_h, ...`), report text and figure.
 struct PotentialFlowCheck {
     /// Case name.
     case: &'static str,
@@ -869,17 +900,18 @@ struct PotentialFlowCheck {
     csv_name: &'static str,
     /// Its text (compiled in).
     csv: &'static str,
-    /// What H/h names in the table and figure (e.g. "hump H/h").
+    /// What the first column of the table names (e.g. "hump H/h").
     abscissa: &'static str,
+    /// How the sweep members are labelled.
+    member: PotentialFlowMember,
     /// Section heading.
     heading: &'static str,
     /// Section paragraph.
     text: &'static str,
     /// Figure file, title and caption.
     figure: (&'static str, &'static str, &'static str),
-    /// Whether the paper's Eq. 32 applies (a travelling solitary wave of height H) and is
-    /// shown beside the reference.
-    eq32: bool,
+    /// The empirical formula shown beside the reference.
+    formula: PotentialFlowFormula,
 }
 
 const HUMP_REST: PotentialFlowCheck = PotentialFlowCheck {
@@ -887,6 +919,7 @@ const HUMP_REST: PotentialFlowCheck = PotentialFlowCheck {
     csv_name: "potential_flow_hump_rest/runup.csv",
     csv: include_str!("../../reference-data/potential_flow_hump_rest/runup.csv"),
     abscissa: "hump H/h",
+    member: PotentialFlowMember::Ratio,
     heading: "Verification: the hump released from rest against potential flow",
     text: "Not in the paper. The solitary-wall tank's Eq. 29 hump released from rest (case hump-rest, \
          mps-cases/cases/verification/hump-rest.toml, closure none) is irrotational from the start, so a \
@@ -902,7 +935,7 @@ const HUMP_REST: PotentialFlowCheck = PotentialFlowCheck {
         "Verification: run-up of the hump released from rest",
         "Run-up R/h of the hump released from rest: the potential-flow solution of the same IVP and the MPS at each resolution",
     ),
-    eq32: false,
+    formula: PotentialFlowFormula::None,
 };
 
 const SOLITARY_WALL_EXACT: PotentialFlowCheck = PotentialFlowCheck {
@@ -910,6 +943,7 @@ const SOLITARY_WALL_EXACT: PotentialFlowCheck = PotentialFlowCheck {
     csv_name: "potential_flow_solitary_wall/runup.csv",
     csv: include_str!("../../reference-data/potential_flow_solitary_wall/runup.csv"),
     abscissa: "H/h",
+    member: PotentialFlowMember::Ratio,
     heading: "Verification: the exact solitary wave on the wall against potential flow",
     text: "Not in the paper. The solitary-wall tank and sweep started from the exact irrotational \
          solitary wave (case solitary-wall-exact, mps-cases/cases/verification/solitary-wall-exact.toml, \
@@ -925,15 +959,39 @@ const SOLITARY_WALL_EXACT: PotentialFlowCheck = PotentialFlowCheck {
         "Verification: run-up of the exact solitary wave on the wall",
         "Run-up R/h of the exact solitary wave on the vertical wall: the potential-flow solution of the same IVP, the paper's Eq. 32, and the MPS at each resolution",
     ),
-    eq32: true,
+    formula: PotentialFlowFormula::Eq32,
+};
+
+const SOLITARY_SLOPE_EXACT: PotentialFlowCheck = PotentialFlowCheck {
+    case: "solitary-slope-exact",
+    csv_name: "potential_flow_solitary_slope/runup.csv",
+    csv: include_str!("../../reference-data/potential_flow_solitary_slope/runup.csv"),
+    abscissa: "h [m]",
+    member: PotentialFlowMember::Depth,
+    heading: "Verification: the exact solitary wave on the 45-degree slope against potential flow",
+    text: "Not in the paper. The solitary-slope channel and sweep (H = 0.2 m, h = 0.5-1.0 m) started from \
+         the exact irrotational solitary wave (case solitary-slope-exact, \
+         mps-cases/cases/verification/solitary-slope-exact.toml, closure none) instead of Eq. 29 with a \
+         long-wave velocity. The flow is irrotational from the start, so a fully nonlinear potential-flow \
+         solver of the slope run-up (bem_slope_runup: boundary elements with the contact point as a double \
+         node) solves the same initial-value problem (reference-data/potential_flow_solitary_slope/SOURCE.md). \
+         This is the inviscid run-up of a true solitary wave of height H on this slope: the number the MPS \
+         should converge to, and a yardstick for Mueller's Eq. 33 (docs/slope-runup-potential-flow.md).",
+    figure: (
+        "fig_solitary_slope_exact_runup.svg",
+        "Verification: run-up of the exact solitary wave on the 45-degree slope",
+        "Run-up R/h of the exact solitary wave on the 45-degree slope: the potential-flow solution of the same IVP, Mueller's Eq. 33, and the MPS at each resolution",
+    ),
+    formula: PotentialFlowFormula::Mueller,
 };
 
 /// The verification cases scored against potential flow, in report order.
-const POTENTIAL_FLOW_CHECKS: [PotentialFlowCheck; 2] = [HUMP_REST, SOLITARY_WALL_EXACT];
+const POTENTIAL_FLOW_CHECKS: [PotentialFlowCheck; 3] =
+    [HUMP_REST, SOLITARY_WALL_EXACT, SOLITARY_SLOPE_EXACT];
 
 impl PotentialFlowCheck {
-    /// `(sweep label, R (m), R/h)` per member.
-    fn reference(&self) -> Result<Vec<(String, f64, f64)>> {
+    /// One row per sweep member.
+    fn reference(&self) -> Result<Vec<PotentialFlowRow>> {
         let mut rdr = csv::Reader::from_reader(self.csv.as_bytes());
         let mut out = Vec::new();
         for rec in rdr.records() {
@@ -944,20 +1002,57 @@ impl PotentialFlowCheck {
                     .with_context(|| format!("{}: column {i} of {rec:?}", self.csv_name))
             };
             let (hh, depth, r_over_h) = (num(0)?, num(1)?, num(2)?);
-            out.push((format!("H/h={hh:.2}"), r_over_h * depth, r_over_h));
+            let (label, x) = match self.member {
+                PotentialFlowMember::Ratio => (format!("H/h={hh:.2}"), hh),
+                PotentialFlowMember::Depth => (format!("h={depth:.2}"), depth),
+            };
+            out.push(PotentialFlowRow {
+                label,
+                x,
+                r: r_over_h * depth,
+                r_over_h,
+            });
         }
         Ok(out)
     }
 
-    /// Scores the case's rows `runup_max[H/h=...]` (m) against the potential-flow run-up.
+    /// The formula's R/h at abscissa `x` (None when the check shows no formula).
+    fn formula_at(&self, x: f64) -> Option<f64> {
+        match self.formula {
+            PotentialFlowFormula::None => None,
+            PotentialFlowFormula::Eq32 => Some(EQ32_A * x.powf(EQ32_B)),
+            PotentialFlowFormula::Mueller => Some(mps_cases::solitary_slope::mueller_r_over_h(
+                x,
+                mps_cases::solitary_slope::WAVE_HEIGHT,
+                std::f64::consts::FRAC_PI_4,
+            )),
+        }
+    }
+
+    /// The formula's name in the table and the figure.
+    fn formula_name(&self) -> Option<(&'static str, &'static str)> {
+        match self.formula {
+            PotentialFlowFormula::None => None,
+            PotentialFlowFormula::Eq32 => Some((
+                "paper Eq. 32 (vs potential flow)",
+                "paper Eq. 32 (its fit to its own MPS)",
+            )),
+            PotentialFlowFormula::Mueller => Some((
+                "Mueller Eq. 33 (vs potential flow)",
+                "Mueller Eq. 33 (L from Eq. 34)",
+            )),
+        }
+    }
+
+    /// Scores the case's rows `runup_max[...]` (m) against the potential-flow run-up.
     fn score(&self, rows: &mut [MetricRow]) -> Result<()> {
         let reference = self.reference()?;
         let dir = self.csv_name.split('/').next().unwrap_or_default();
         for r in rows.iter_mut().filter(|r| r.case == self.case) {
-            for (label, rr, _) in &reference {
-                if r.metric.metric == format!("runup_max[{label}]") {
-                    r.metric.reference = Some(*rr);
-                    r.metric.rel_error = Some(r.metric.value / rr - 1.0);
+            for rr in &reference {
+                if r.metric.metric == format!("runup_max[{}]", rr.label) {
+                    r.metric.reference = Some(rr.r);
+                    r.metric.rel_error = Some(r.metric.value / rr.r - 1.0);
                     r.metric.source = format!(
                         "potential flow, same IVP (this project's boundary-integral solver; \
                          reference-data/{dir}/SOURCE.md)"
@@ -976,7 +1071,6 @@ impl PotentialFlowCheck {
         rows: &[MetricRow],
         labels: &[String],
     ) -> Result<()> {
-        let eq32 = self.eq32;
         let reference = self.reference()?;
         let value = |label: &str, res: &str| {
             rows.iter()
@@ -989,21 +1083,14 @@ impl PotentialFlowCheck {
         };
         let present: Vec<&String> = labels
             .iter()
-            .filter(|res| reference.iter().any(|(l, _, _)| value(l, res).is_some()))
+            .filter(|res| reference.iter().any(|rr| value(&rr.label, res).is_some()))
             .collect();
         if present.is_empty() {
             return Ok(());
         }
-        let hh_of = |label: &str| {
-            label
-                .trim_start_matches("H/h=")
-                .parse::<f64>()
-                .unwrap_or(f64::NAN)
-        };
-        let eq32_of = |hh: f64| EQ32_A * hh.powf(EQ32_B);
         let mut header = vec![self.abscissa.to_string(), "potential flow R/h".to_string()];
-        if eq32 {
-            header.push("paper Eq. 32 (vs potential flow)".into());
+        if let Some((col, _)) = self.formula_name() {
+            header.push(col.into());
         }
         header.extend(
             present
@@ -1011,20 +1098,21 @@ impl PotentialFlowCheck {
                 .map(|res| format!("MPS R/h, resolution {res} (error)")),
         );
         let mut body = Vec::new();
-        for (label, rr, r_over_h) in &reference {
+        for rr in &reference {
             let mut row = vec![
-                label.trim_start_matches("H/h=").to_string(),
-                format!("{r_over_h:.4}"),
+                rr.label.split('=').nth(1).unwrap_or_default().to_string(),
+                format!("{:.4}", rr.r_over_h),
             ];
-            if eq32 {
-                let e = eq32_of(hh_of(label));
-                row.push(format!("{e:.4} ({:+.1}%)", 100.0 * (e / r_over_h - 1.0)));
+            if let Some(e) = self.formula_at(rr.x) {
+                row.push(format!("{e:.4} ({:+.1}%)", 100.0 * (e / rr.r_over_h - 1.0)));
             }
             for res in &present {
-                row.push(match value(label, res) {
-                    Some(v) => {
-                        format!("{:.4} ({:+.1}%)", v / rr * r_over_h, 100.0 * (v / rr - 1.0))
-                    }
+                row.push(match value(&rr.label, res) {
+                    Some(v) => format!(
+                        "{:.4} ({:+.1}%)",
+                        v / rr.r * rr.r_over_h,
+                        100.0 * (v / rr.r - 1.0)
+                    ),
                     None => "-".into(),
                 });
             }
@@ -1033,24 +1121,24 @@ impl PotentialFlowCheck {
         d.push(Block::Heading(2, self.heading.into()));
         d.push(Block::Para(self.text.into()));
         d.push(Block::Table(header, body));
-        // The same as a figure: R/h against H/h, one marker series per resolution.
+        // The same as a figure: R/h against the abscissa, one marker series per resolution.
         let mut series = vec![Series::reference(
             "potential flow (same IVP)",
-            reference.iter().map(|(l, _, r)| (hh_of(l), *r)).collect(),
+            reference.iter().map(|rr| (rr.x, rr.r_over_h)).collect(),
         )];
-        if eq32 {
+        if let Some((_, name)) = self.formula_name() {
             let (lo, hi) = reference
                 .iter()
-                .fold((f64::INFINITY, 0.0f64), |(a, b), (l, _, _)| {
-                    (a.min(hh_of(l)), b.max(hh_of(l)))
+                .fold((f64::INFINITY, 0.0f64), |(a, b), rr| {
+                    (a.min(rr.x), b.max(rr.x))
                 });
             series.push(Series::line(
-                "paper Eq. 32 (its fit to its own MPS)",
+                name,
                 RGBColor(120, 120, 120),
                 (0..=40)
-                    .map(|i| {
+                    .filter_map(|i| {
                         let x = lo + (hi - lo) * i as f64 / 40.0;
-                        (x, eq32_of(x))
+                        self.formula_at(x).map(|e| (x, e))
                     })
                     .collect(),
             ));
@@ -1063,7 +1151,7 @@ impl PotentialFlowCheck {
         for (i, res) in present.iter().enumerate() {
             let pts: Vec<(f64, f64)> = reference
                 .iter()
-                .filter_map(|(l, rr, r)| value(l, res).map(|v| (hh_of(l), v / rr * r)))
+                .filter_map(|rr| value(&rr.label, res).map(|v| (rr.x, v / rr.r * rr.r_over_h)))
                 .collect();
             series.push(Series::markers(
                 &format!("MPS, resolution {res}"),
@@ -1072,13 +1160,11 @@ impl PotentialFlowCheck {
             ));
         }
         let (file, title, caption) = self.figure;
-        xy_plot(
-            &out.join(file),
-            title,
-            &format!("{} [-]", self.abscissa),
-            "R/h [-]",
-            &series,
-        )?;
+        let xlabel = match self.member {
+            PotentialFlowMember::Ratio => format!("{} [-]", self.abscissa),
+            PotentialFlowMember::Depth => self.abscissa.to_string(),
+        };
+        xy_plot(&out.join(file), title, &xlabel, "R/h [-]", &series)?;
         d.push(Block::Figure(file.into(), caption.into()));
         Ok(())
     }
@@ -1500,6 +1586,16 @@ fn slope_figures(out: &Path, runs: &[(RunKey, RunOutput)], rows: &[MetricRow]) -
     }
     if !mueller.is_empty() {
         fig8.push(Series::reference("Mueller Eq. 33 (L from Eq. 34)", mueller));
+        use mps_cases::solitary_slope::{potential_flow_exact_r_over_h, WAVE_HEIGHT};
+        let pf: Vec<(f64, f64)> = SLOPE_DEPTHS
+            .iter()
+            .filter_map(|&h| potential_flow_exact_r_over_h(h, WAVE_HEIGHT).map(|r| (h, r)))
+            .collect();
+        fig8.push(Series::line(
+            "potential flow, exact wave (inviscid)",
+            RGBColor(120, 120, 120),
+            pf,
+        ));
     }
     if !fig8.is_empty() {
         xy_plot(
@@ -1579,7 +1675,12 @@ fn slope_section(d: &mut Doc, rows: &[MetricRow]) {
          H/h = 0.4, below the linear 2H = 0.8 h and Eq. 32's 0.93 h), so it is not a reachable target for a solver that \
          reproduces the wall case; metrics.csv also scores R against Synolakis (1987), against Eq. 33 with twice \
          Eq. 34's L (Eq. 34 is the half-length holding 95% of the area) and against Eq. 32 at the same H/h \
-         (mps-cases/src/solitary_slope.rs)."
+         (mps-cases/src/solitary_slope.rs). The last row is not a simulation of this case: it is the inviscid \
+         run-up of the exact solitary wave of the same H on the same slope (fully nonlinear potential flow, \
+         converged to 5e-4 in R/h; section \"Verification: the exact solitary wave on the 45-degree slope\" \
+         below), scored against Eq. 33 like the closures. It lies far above Eq. 33 too, so the gap is the \
+         formula's for these waves, not the MPS's; metrics.csv scores every closure against it as \
+         slope_runup_R_over_h_potential_flow_exact_ref (docs/slope-runup-potential-flow.md)."
             .into(),
     ));
     let mut header = vec!["closure".to_string()];
@@ -1626,7 +1727,25 @@ fn slope_section(d: &mut Doc, rows: &[MetricRow]) {
             row.push(b.into());
             row
         })
-        .collect();
+        .collect::<Vec<_>>();
+    let mut body = body;
+    // The inviscid yardstick: the exact wave's potential-flow run-up against the same Eq. 33.
+    let mut pf = vec!["potential flow, exact wave (not MPS)".to_string()];
+    for h in SLOPE_DEPTHS {
+        use mps_cases::solitary_slope::{
+            mueller_r_over_h, potential_flow_exact_r_over_h, WAVE_HEIGHT,
+        };
+        pf.push(
+            potential_flow_exact_r_over_h(h, WAVE_HEIGHT)
+                .map(|r| {
+                    let m = mueller_r_over_h(h, WAVE_HEIGHT, std::f64::consts::FRAC_PI_4);
+                    format!("{:+.1}%", 100.0 * (r / m - 1.0))
+                })
+                .unwrap_or_else(|| "-".into()),
+        );
+    }
+    pf.extend(["-", "-", "-"].map(String::from));
+    body.push(pf);
     d.push(Block::Table(header, body));
     d.push(Block::Figure(
         "fig8_runup_slope.svg".into(),
@@ -1828,7 +1947,12 @@ fn solitary_wall_section(d: &mut Doc, rows: &[MetricRow]) {
         .map(String::from),
     );
     let mut keys: Vec<(String, String)> = Vec::new();
-    for r in rows.iter().filter(|r| r.case.starts_with("solitary-wall")) {
+    // The paper's wall cases only: the verification case solitary-wall-exact has no fit or
+    // Eq. 32 rows (it has its own section).
+    for r in rows
+        .iter()
+        .filter(|r| matches!(r.case.as_str(), "solitary-wall" | "solitary-wall-eq30"))
+    {
         let k = (r.case.clone(), r.closure.clone());
         if !keys.contains(&k) {
             keys.push(k);

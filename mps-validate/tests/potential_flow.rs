@@ -202,3 +202,89 @@ fn exact_solitary_wave_on_the_wall_converges_to_potential_flow() {
     assert!(e2.abs() < 0.04, "resolution 2: {e2:+.4}");
     assert!(e2.abs() < e1.abs(), "no convergence: {e1:+.4} -> {e2:+.4}");
 }
+
+/// Runs the slope potential-flow solver with `args` (it must succeed) and returns R/h from its
+/// single `RESULT h H/h R/h t_max ... status` line, which must report status `ok`.
+fn bem_slope_r_over_h(args: &[&str]) -> f64 {
+    let out = Command::new(env!("CARGO_BIN_EXE_bem_slope_runup"))
+        .args(args)
+        .output()
+        .expect("runs the slope potential-flow solver");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    let line = text
+        .lines()
+        .find(|l| l.starts_with("RESULT"))
+        .unwrap_or_else(|| panic!("no RESULT line in:\n{text}"));
+    let fields: Vec<&str> = line.split_whitespace().collect();
+    assert_eq!(fields.last(), Some(&"ok"), "{line}");
+    fields[3]
+        .parse()
+        .unwrap_or_else(|_| panic!("no R/h in: {line}"))
+}
+
+/// The slope solver with the slope made vertical (beta = 90 deg, toe at 3 m) is the wall
+/// problem, which the independent wall solver (images instead of panels, spectral instead of
+/// linear elements) solves: the exact H/h = 0.40 wave must run up to the same height. The
+/// filed wall reference is R/h = 0.91070 (400 panels, +-0.001); the slope solver gives
+/// 0.91239 at 100 panels (measured 2026-12-20; 0.91030 at 200): its right-angle corner
+/// node keeps the BIE row and is first-order accurate there, hence the 0.4% bound.
+#[test]
+fn slope_solver_at_90_degrees_reproduces_the_wall_solver() {
+    let slope = bem_slope_r_over_h(&[
+        "--beta", "90", "--toe", "3.0", "--depth", "0.5", "--m", "100", "--smooth", "5", "--print",
+        "100",
+    ]);
+    let csv = include_str!("../../reference-data/potential_flow_solitary_wall/runup.csv");
+    let wall: f64 = csv
+        .lines()
+        .find(|l| l.starts_with("0.40,"))
+        .and_then(|row| row.split(',').nth(2))
+        .and_then(|v| v.parse().ok())
+        .expect("wall reference at H/h = 0.40");
+    assert!(
+        (slope / wall - 1.0).abs() < 0.004,
+        "slope solver at 90 deg {slope} vs wall solver {wall}"
+    );
+}
+
+/// The exact solitary wave on the 45-degree slope (`solitary-slope-exact`, member h = 0.50,
+/// H/h = 0.40): the filed potential-flow reference is what the slope solver computes, and the
+/// MPS started from the same wave converges to it. Measured 2026-12-20 (closure none):
+/// potential flow R/h = 1.06359 (200 panels; 1.06355 with 100, used here), MPS R/h = 0.9116
+/// (-14.3%) at resolution 1 and 0.9815 (-7.7%) at resolution 2 (17 s and 108 s on one core).
+/// The run-up film on the slope is thinner than the wall's sheet, so the MPS converges more
+/// slowly than on the wall: bounds 20% at resolution 1, 11% at resolution 2, and the error
+/// must shrink by at least a third.
+#[test]
+fn exact_solitary_wave_on_the_slope_converges_to_potential_flow() {
+    let computed = bem_slope_r_over_h(&[
+        "--depth", "0.5", "--m", "100", "--smooth", "5", "--print", "100",
+    ]);
+    let csv = include_str!("../../reference-data/potential_flow_solitary_slope/runup.csv");
+    let filed: f64 = csv
+        .lines()
+        .find(|l| l.split(',').nth(1) == Some("0.50"))
+        .and_then(|row| row.split(',').nth(3))
+        .and_then(|v| v.parse().ok())
+        .expect("100-panel reference at h = 0.50");
+    // The shipped reference is what the solver computes (to its quoted uncertainty, 5e-4).
+    assert!((filed - computed).abs() < 5e-4, "{filed} vs {computed}");
+    let r_bem = computed * DEPTH;
+    let case = mps_cases::solitary_slope_exact()
+        .member("h=0.50")
+        .expect("member");
+    let e1 = mps_runup(&case, 1.0) / r_bem - 1.0;
+    let e2 = mps_runup(&case, 2.0) / r_bem - 1.0;
+    eprintln!("exact wave on the slope, MPS vs potential flow: resolution 1 {e1:+.4}, resolution 2 {e2:+.4}");
+    assert!(e1.abs() < 0.20, "resolution 1: {e1:+.4}");
+    assert!(e2.abs() < 0.11, "resolution 2: {e2:+.4}");
+    assert!(
+        e2.abs() < 0.67 * e1.abs(),
+        "no convergence: {e1:+.4} -> {e2:+.4}"
+    );
+}
