@@ -287,8 +287,14 @@ where
                 ))
                 .map_err(|e| anyhow!("{e}"))?
                 .label(s.label.clone())
+                // the legend sample is dashed like the line it names
                 .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                    plotters::element::DashedPathElement::new(
+                        vec![(x, y), (x + 20, y)],
+                        6,
+                        4,
+                        c.stroke_width(2),
+                    )
                 });
         } else {
             chart

@@ -255,11 +255,13 @@ fn slope_solver_at_90_degrees_reproduces_the_wall_solver() {
 /// The exact solitary wave on the 45-degree slope (`solitary-slope-exact`, member h = 0.50,
 /// H/h = 0.40): the filed potential-flow reference is what the slope solver computes, and the
 /// MPS started from the same wave converges to it. Measured 2026-12-20 (closure none):
-/// potential flow R/h = 1.06359 (200 panels; 1.06355 with 100, used here), MPS R/h = 0.9116
-/// (-14.3%) at resolution 1 and 0.9815 (-7.7%) at resolution 2 (17 s and 108 s on one core).
-/// The run-up film on the slope is thinner than the wall's sheet, so the MPS converges more
-/// slowly than on the wall: bounds 20% at resolution 1, 11% at resolution 2, and the error
-/// must shrink by at least a third.
+/// potential flow R/h = 1.06359 (200 panels; 1.06355 with 100, used here), MPS R/h = 0.9323
+/// (-12.3%) at resolution 1 and 0.9860 (-7.3%) at resolution 2 (about 17 s and 110 s on one
+/// core; -3.6% at resolution 4, docs/slope-runup-potential-flow.md). The run-up film on the
+/// slope is thinner than the wall's sheet, so the MPS converges more slowly than on the wall,
+/// and single run-up maxima scatter by ~2% with the time-step sequence (the same run landing
+/// on four more probe times gave -14.3% / -7.7%): bounds 20% at resolution 1, 11% at
+/// resolution 2, and the error must shrink by at least a third.
 #[test]
 fn exact_solitary_wave_on_the_slope_converges_to_potential_flow() {
     let computed = bem_slope_r_over_h(&[
