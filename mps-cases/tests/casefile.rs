@@ -896,21 +896,13 @@ fn solitary_hump_released_from_rest() {
     );
 }
 
-/// `initial.velocity = "exact"` fills the tank with the exact solitary wave: every fluid
-/// particle lies below the exact surface and carries the exact velocity at its position
-/// (checked against `solitary_exact` directly, so the fill and the dispatch are tested, not
-/// the wave itself, which has its own tests); the surface is the exact wave's, so the particle
-/// count differs from the Eq. 29 fill (the exact wave is wider than sech^2 at the same H:
-/// at H/h = 0.4 it holds more water). Its height bound is the solver's range, H/h < 0.79.
-#[test]
-fn exact_solitary_start() {
+/// Every fluid particle of `scene` lies under the exact H/h = 0.4 wave (h = 0.5 m, crest at
+/// 1.2 m), satisfies `inside`, and carries the exact velocity at its position (1e-13 m/s);
+/// returns how many were checked.
+fn assert_exact_wave(scene: &mps_cases::Scene, inside: impl Fn(mps_core::Vec2) -> bool) -> usize {
     use mps_cases::solitary_exact::{ExactSolitaryParams, ExactSolitaryWave};
-    let text = mps_cases::SOLITARY_WALL_EXACT_FILE;
-    let exact = casefile::from_str(text, "exact.toml", Path::new("."))
-        .and_then(|c| c.build_scene(1.0))
-        .expect("exact scene");
     let w = ExactSolitaryWave::new(0.5, 0.2, 1.2, 9.81, &ExactSolitaryParams::default()).unwrap();
-    let p = &exact.particles;
+    let p = &scene.particles;
     let mut checked = 0;
     for i in 0..p.len() {
         if p.kind[i] != mps_core::ParticleKind::Fluid {
@@ -921,6 +913,7 @@ fn exact_solitary_start() {
             r.y < 0.5 + w.eta(r.x),
             "particle above the surface at {r:?}"
         );
+        assert!(inside(r), "particle outside the fluid region at {r:?}");
         let v = w.velocity(r.x, r.y).unwrap();
         assert!(
             (p.vel[i] - v).norm() < 1e-13,
@@ -929,6 +922,22 @@ fn exact_solitary_start() {
         );
         checked += 1;
     }
+    checked
+}
+
+/// `initial.velocity = "exact"` fills the tank with the exact solitary wave: every fluid
+/// particle lies below the exact surface and carries the exact velocity at its position
+/// (checked against `solitary_exact` directly, so the fill and the dispatch are tested, not
+/// the wave itself, which has its own tests); the surface is the exact wave's, so the particle
+/// count differs from the Eq. 29 fill (the exact wave is wider than sech^2 at the same H:
+/// at H/h = 0.4 it holds more water). Its height bound is the solver's range, H/h < 0.79.
+#[test]
+fn exact_solitary_start() {
+    let text = mps_cases::SOLITARY_WALL_EXACT_FILE;
+    let exact = casefile::from_str(text, "exact.toml", Path::new("."))
+        .and_then(|c| c.build_scene(1.0))
+        .expect("exact scene");
+    let checked = assert_exact_wave(&exact, |_| true);
     assert!(checked > 1400, "{checked} fluid particles");
     let long_wave = casefile::from_str(
         &replace(text, "velocity = \"exact\"", "velocity = \"consistent\""),
@@ -949,7 +958,6 @@ fn exact_solitary_start() {
 /// exact velocity at its position, and fluid only on the fluid side of the slope.
 #[test]
 fn exact_solitary_start_on_the_slope() {
-    use mps_cases::solitary_exact::{ExactSolitaryParams, ExactSolitaryWave};
     let exact = casefile::from_str(
         mps_cases::SOLITARY_SLOPE_EXACT_FILE,
         "slope-exact.toml",
@@ -978,27 +986,7 @@ fn exact_solitary_start_on_the_slope() {
             .collect()
     };
     assert_eq!(solid(&exact), solid(&shipped), "walls and dummies differ");
-    let w = ExactSolitaryWave::new(0.5, 0.2, 1.2, 9.81, &ExactSolitaryParams::default()).unwrap();
     let x_toe = 3.0 - 1.0 / 60.0;
-    let p = &exact.particles;
-    let mut checked = 0;
-    for i in 0..p.len() {
-        if p.kind[i] != mps_core::ParticleKind::Fluid {
-            continue;
-        }
-        let r = p.pos[i];
-        assert!(
-            r.y < 0.5 + w.eta(r.x),
-            "particle above the surface at {r:?}"
-        );
-        assert!(r.y > r.x - x_toe, "particle inside the slope at {r:?}");
-        let v = w.velocity(r.x, r.y).unwrap();
-        assert!(
-            (p.vel[i] - v).norm() < 1e-13,
-            "{r:?}: {:?} vs {v:?}",
-            p.vel[i]
-        );
-        checked += 1;
-    }
+    let checked = assert_exact_wave(&exact, |r| r.y > r.x - x_toe);
     assert!(checked > 1500, "{checked} fluid particles");
 }

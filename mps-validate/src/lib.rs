@@ -8,6 +8,7 @@
 //! unsharded `report` is both stages in one process; `merge` is the second stage over the
 //! directories of finished shards ([`shard`]).
 
+pub mod bem;
 pub mod cache;
 pub mod check;
 pub mod convergence;

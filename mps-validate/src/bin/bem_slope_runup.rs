@@ -83,8 +83,11 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-const GRAV: f64 = 9.81;
-const RHO: f64 = 1000.0;
+use mps_validate::bem::{
+    eta29, lu_solve, mel_advance, parse_f64, parse_list, parse_usize, refine_max,
+    regrid_equal_chord, tangential_surface_potential, MelSurface, StageRates,
+    SurfaceState as State, GRAV, RHO,
+};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Ivp {
@@ -110,22 +113,6 @@ struct Config {
     csv: Option<String>,
     print_every: f64,
     full: bool,
-}
-
-fn parse_f64(key: &str, v: &str) -> Result<f64, String> {
-    let x: f64 = v
-        .parse()
-        .map_err(|_| format!("{key}: cannot parse '{v}' as a number"))?;
-    if x.is_finite() {
-        Ok(x)
-    } else {
-        Err(format!("{key}: value must be finite"))
-    }
-}
-
-fn parse_usize(key: &str, v: &str) -> Result<usize, String> {
-    v.parse()
-        .map_err(|_| format!("{key}: cannot parse '{v}' as a non-negative integer"))
 }
 
 fn parse_args(args: &[String]) -> Result<Config, String> {
@@ -160,13 +147,7 @@ fn parse_args(args: &[String]) -> Result<Config, String> {
             .ok_or_else(|| format!("{key}: missing value"))?
             .as_str();
         match key.as_str() {
-            "--depth" => {
-                cfg.depths = val
-                    .split(',')
-                    .filter(|s| !s.is_empty())
-                    .map(|s| parse_f64(key, s))
-                    .collect::<Result<Vec<_>, _>>()?;
-            }
+            "--depth" => cfg.depths = parse_list(key, val)?,
             "--height" => cfg.height = parse_f64(key, val)?,
             "--beta" => cfg.beta = parse_f64(key, val)?,
             "--toe" => cfg.toe = parse_f64(key, val)?,
@@ -223,52 +204,6 @@ fn parse_args(args: &[String]) -> Result<Config, String> {
         }
     }
     Ok(cfg)
-}
-
-/// Solve a x = b in place (b becomes x) by Gaussian elimination with partial pivoting.
-fn lu_solve(a: &mut [f64], n: usize, b: &mut [f64]) -> Result<(), String> {
-    for k in 0..n {
-        let mut p = k;
-        let mut maxv = a[k * n + k].abs();
-        for i in k + 1..n {
-            let v = a[i * n + k].abs();
-            if v > maxv {
-                maxv = v;
-                p = i;
-            }
-        }
-        if !(maxv > 1e-300) {
-            return Err(format!("singular matrix at column {k}"));
-        }
-        if p != k {
-            for c in 0..n {
-                a.swap(k * n + c, p * n + c);
-            }
-            b.swap(k, p);
-        }
-        let piv = a[k * n + k];
-        let (top, bottom) = a.split_at_mut((k + 1) * n);
-        let rowk = &top[k * n..];
-        for i in 0..n - k - 1 {
-            let row = &mut bottom[i * n..(i + 1) * n];
-            let f = row[k] / piv;
-            if f != 0.0 {
-                for c in k..n {
-                    row[c] -= f * rowk[c];
-                }
-                b[k + 1 + i] -= f * b[k];
-            }
-        }
-    }
-    for k in (0..n).rev() {
-        let row = &a[k * n..(k + 1) * n];
-        let mut s = b[k];
-        for c in k + 1..n {
-            s -= row[c] * b[c];
-        }
-        b[k] = s / row[k];
-    }
-    Ok(())
 }
 
 /// Integrals over the straight panel a -> b of the linear shape functions (N_a = 1 - s/l,
@@ -332,20 +267,16 @@ fn panel_g(p: (f64, f64), a: (f64, f64), b: (f64, f64)) -> ([f64; 2], [f64; 2]) 
     ([s * g[0], s * g[1]], [s * h[0], s * h[1]])
 }
 
-/// Free-surface state: nodes 0..=M from the left wall (x = 0) to the contact point on the slope.
-#[derive(Clone, Debug)]
-struct State {
-    x: Vec<f64>,
-    z: Vec<f64>,
-    phi: Vec<f64>,
-}
-
 struct Rhs {
-    dx: Vec<f64>,
-    dz: Vec<f64>,
-    dphi: Vec<f64>,
+    rate: StageRates,
     volume: f64,
     energy: f64,
+}
+
+impl std::borrow::Borrow<StageRates> for Rhs {
+    fn borrow(&self) -> &StageRates {
+        &self.rate
+    }
 }
 
 struct Geometry {
@@ -564,9 +495,7 @@ impl Bem {
             ke += l * (2.0 * f0 * q0 + f0 * q1 + f1 * q0 + 2.0 * f1 * q1) / 6.0;
         }
         Ok(Rhs {
-            dx,
-            dz,
-            dphi,
+            rate: StageRates { dx, dz, dphi },
             volume: area,
             energy: 0.5 * RHO * ke + RHO * GRAV * zint,
         })
@@ -580,6 +509,24 @@ impl Bem {
             let j = k as usize;
             (s.x[j], s.z[j], s.phi[j])
         }
+    }
+}
+
+impl MelSurface for Bem {
+    type Rates = Rhs;
+
+    fn rates(&self, s: &State) -> Result<Rhs, String> {
+        self.rhs(s)
+    }
+
+    fn constrain(&self, s: &mut State) {
+        s.x[0] = 0.0;
+        // keep the contact exactly on the slope (remove the O(dt^5) drift)
+        let m = self.m;
+        let (ta, tb) = self.geo.tau;
+        let sc = (s.x[m] - self.geo.toe) * ta + s.z[m] * tb;
+        s.x[m] = self.geo.toe + sc * ta;
+        s.z[m] = sc * tb;
     }
 
     /// Longuet-Higgins & Cokelet 5-point smoothing of nodes 1..M-2 (the two nodes next to the
@@ -617,59 +564,8 @@ impl Bem {
     fn regrid(&self, s: &mut State) {
         let m = self.m as isize;
         let pts: Vec<(f64, f64, f64)> = (-3..=m).map(|k| Self::ghost(s, k)).collect();
-        let mut sig = vec![0.0; pts.len()];
-        for k in 1..pts.len() {
-            sig[k] = sig[k - 1] + (pts[k].0 - pts[k - 1].0).hypot(pts[k].1 - pts[k - 1].1);
-        }
-        let off = sig[3];
-        sig.iter_mut().for_each(|v| *v -= off);
-        let total = sig[pts.len() - 1];
-        let mut out = s.clone();
-        let mut k = 3usize;
-        for i in 1..m as usize {
-            let target = total * i as f64 / m as f64;
-            while sig[k + 1] < target {
-                k += 1;
-            }
-            let lo = (k.saturating_sub(2)).min(pts.len() - 6);
-            let (mut x, mut z, mut f) = (0.0, 0.0, 0.0);
-            for aa in lo..lo + 6 {
-                let mut w = 1.0;
-                for bb in lo..lo + 6 {
-                    if bb != aa {
-                        w *= (target - sig[bb]) / (sig[aa] - sig[bb]);
-                    }
-                }
-                x += w * pts[aa].0;
-                z += w * pts[aa].1;
-                f += w * pts[aa].2;
-            }
-            out.x[i] = x;
-            out.z[i] = z;
-            out.phi[i] = f;
-        }
-        *s = out;
+        regrid_equal_chord(s, &pts, 3);
     }
-}
-
-fn axpy(s: &State, h: f64, r: &Rhs) -> State {
-    let f = |v: &[f64], d: &[f64]| v.iter().zip(d).map(|(a, b)| a + h * b).collect();
-    State {
-        x: f(&s.x, &r.dx),
-        z: f(&s.z, &r.dz),
-        phi: f(&s.phi, &r.dphi),
-    }
-}
-
-/// Eq. 29 profile eta = H sech^2(k (x - x0)) and its slope.
-fn eta29(h: f64, hh: f64, x0: f64, x: f64) -> (f64, f64) {
-    if hh == 0.0 {
-        return (0.0, 0.0);
-    }
-    let k = (3.0 * hh / (4.0 * h.powi(3))).sqrt();
-    let th = (k * (x - x0)).tanh();
-    let sech2 = 1.0 - th * th;
-    (hh * sech2, -2.0 * k * hh * sech2 * th)
 }
 
 /// Initial surface: nodes equally spaced in x from the wall to the contact point, where the
@@ -720,55 +616,10 @@ fn init_state(cfg: &Config, h: f64, geo: &Geometry) -> Result<State, String> {
     z[m] = sc * tb;
     let phi = match (&exact, cfg.ivp) {
         (Some(w), _) => x.iter().map(|&xx| w.surface_potential(xx)).collect(),
-        (None, Ivp::Tangential) => {
-            // phi_s = int (u_s + w_s eta') dx with the consistent long-wave velocity
-            let c = (GRAV * (h + hh)).sqrt();
-            let dphis = |xx: f64| {
-                let (e, ep) = eta29(h, hh, cfg.x0, xx);
-                c * e / (h + e) - c * h * ep * ep / (h + e)
-            };
-            let gx = [
-                -0.906_179_845_938_664,
-                -0.538_469_310_105_683_1,
-                0.0,
-                0.538_469_310_105_683_1,
-                0.906_179_845_938_664,
-            ];
-            let gw = [
-                0.236_926_885_056_189_1,
-                0.478_628_670_499_366_5,
-                0.568_888_888_888_888_9,
-                0.478_628_670_499_366_5,
-                0.236_926_885_056_189_1,
-            ];
-            let mut phi = vec![0.0; m + 1];
-            for j in 1..=m {
-                let (a, b) = (x[j - 1], x[j]);
-                let mut s = 0.0;
-                for (xi, wi) in gx.iter().zip(&gw) {
-                    s += wi * dphis(0.5 * (a + b) + 0.5 * (b - a) * xi);
-                }
-                phi[j] = phi[j - 1] + 0.5 * (b - a) * s;
-            }
-            phi
-        }
+        (None, Ivp::Tangential) => tangential_surface_potential(h, hh, cfg.x0, &x),
         _ => vec![0.0; m + 1],
     };
     Ok(State { x, z, phi })
-}
-
-/// Parabolic refinement of a discrete maximum at index k of equally spaced samples.
-fn refine_max(t: &[f64], v: &[f64], k: usize) -> (f64, f64) {
-    if k == 0 || k + 1 >= v.len() {
-        return (t[k], v[k]);
-    }
-    let (a, b, c) = (v[k - 1], v[k], v[k + 1]);
-    let den = a - 2.0 * b + c;
-    if den >= 0.0 {
-        return (t[k], b);
-    }
-    let d = 0.5 * (a - c) / den;
-    (t[k] + d * (t[k + 1] - t[k]), b - 0.25 * (a - c) * d)
 }
 
 struct Summary {
@@ -891,38 +742,13 @@ fn run(cfg: &Config, h: f64, csv: Option<String>) -> Result<Summary, String> {
         if step >= nsteps {
             break;
         }
-        let stages = || -> Result<(Rhs, Rhs, Rhs), String> {
-            let k2 = bem.rhs(&axpy(&st, 0.5 * dt, &k1))?;
-            let k3 = bem.rhs(&axpy(&st, 0.5 * dt, &k2))?;
-            let k4 = bem.rhs(&axpy(&st, dt, &k3))?;
-            Ok((k2, k3, k4))
-        };
-        let (k2, k3, k4) = match stages() {
-            Ok(k) => k,
-            Err(e) => {
-                stopped = Some(format!("solve failed at t = {t:.4}: {e}"));
-                break;
-            }
-        };
-        let w6 = dt / 6.0;
-        for i in 0..=cfg.m {
-            st.x[i] += w6 * (k1.dx[i] + 2.0 * k2.dx[i] + 2.0 * k3.dx[i] + k4.dx[i]);
-            st.z[i] += w6 * (k1.dz[i] + 2.0 * k2.dz[i] + 2.0 * k3.dz[i] + k4.dz[i]);
-            st.phi[i] += w6 * (k1.dphi[i] + 2.0 * k2.dphi[i] + 2.0 * k3.dphi[i] + k4.dphi[i]);
+        // RK4 (k1 above also feeds the diagnostics); a failed stage stops the run.
+        let upkeep = (cfg.smooth_every, cfg.regrid_every);
+        if let Err(e) = mel_advance(&bem, &mut st, dt, &k1.rate, step + 1, upkeep) {
+            stopped = Some(format!("solve failed at t = {t:.4}: {e}"));
+            break;
         }
-        st.x[0] = 0.0;
-        // keep the contact exactly on the slope (remove the O(dt^5) drift)
-        let (ta, tb) = bem.geo.tau;
-        let sc = (st.x[cfg.m] - bem.geo.toe) * ta + st.z[cfg.m] * tb;
-        st.x[cfg.m] = bem.geo.toe + sc * ta;
-        st.z[cfg.m] = sc * tb;
         step += 1;
-        if cfg.smooth_every > 0 && step.is_multiple_of(cfg.smooth_every) {
-            bem.smooth(&mut st);
-        }
-        if cfg.regrid_every > 0 && step.is_multiple_of(cfg.regrid_every) {
-            bem.regrid(&mut st);
-        }
     }
     if ts.is_empty() {
         return Err(String::from("no time step completed"));

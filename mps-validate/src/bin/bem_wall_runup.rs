@@ -112,8 +112,11 @@ use std::io::Write as _;
 use std::process::ExitCode;
 use std::time::Instant;
 
-const GRAV: f64 = 9.81;
-const RHO: f64 = 1000.0;
+use mps_validate::bem::{
+    argmax, eta29, lu_solve, mel_advance, parse_f64, parse_list, parse_usize, refine_max,
+    regrid_equal_chord, tangential_surface_potential, MelSurface, StageRates,
+    SurfaceState as State, GRAV, RHO,
+};
 
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 enum Mode {
@@ -149,22 +152,6 @@ fn usage() -> &'static str {
     "usage: bem_wall_runup [--mode runup|flume|bvp|still|slosh] [--eps H/h] [--m panels] [--dt s] \
      [--cfl c] [--tend s] [--len m] [--x0 m] [--depth m] [--smooth K] [--regrid K] \
      [--gauges x1,x2,...] [--csv file] [--print s] [--dump TIME:FILE] [--ivp tangential|normal|rest]"
-}
-
-fn parse_f64(key: &str, v: &str) -> Result<f64, String> {
-    let x: f64 = v
-        .parse()
-        .map_err(|_| format!("{key}: cannot parse '{v}' as a number"))?;
-    if x.is_finite() {
-        Ok(x)
-    } else {
-        Err(format!("{key}: value must be finite"))
-    }
-}
-
-fn parse_usize(key: &str, v: &str) -> Result<usize, String> {
-    v.parse()
-        .map_err(|_| format!("{key}: cannot parse '{v}' as a non-negative integer"))
 }
 
 fn parse_args(args: &[String]) -> Result<Config, String> {
@@ -206,11 +193,7 @@ fn parse_args(args: &[String]) -> Result<Config, String> {
                 }
             }
             "--eps" => {
-                eps_list = val
-                    .split(',')
-                    .filter(|s| !s.is_empty())
-                    .map(|s| parse_f64(key, s))
-                    .collect::<Result<Vec<_>, _>>()?;
+                eps_list = parse_list(key, val)?;
                 eps = *eps_list
                     .first()
                     .ok_or_else(|| String::from("--eps: empty list"))?;
@@ -225,11 +208,7 @@ fn parse_args(args: &[String]) -> Result<Config, String> {
             "--smooth" => smooth_every = parse_usize(key, val)?,
             "--regrid" => regrid_every = parse_usize(key, val)?,
             "--gauges" => {
-                gauges = val
-                    .split(',')
-                    .filter(|s| !s.is_empty())
-                    .map(|s| parse_f64(key, s))
-                    .collect::<Result<Vec<_>, _>>()?;
+                gauges = parse_list(key, val)?;
             }
             "--csv" => csv = Some(val.to_string()),
             "--print" => print_every = parse_f64(key, val)?,
@@ -318,69 +297,18 @@ fn parse_args(args: &[String]) -> Result<Config, String> {
     })
 }
 
-/// Solve a x = b in place (b becomes x) by Gaussian elimination with partial pivoting.
-/// `a` is row-major n x n and is destroyed.
-fn lu_solve(a: &mut [f64], n: usize, b: &mut [f64]) -> Result<(), String> {
-    for k in 0..n {
-        let mut p = k;
-        let mut maxv = a[k * n + k].abs();
-        for i in k + 1..n {
-            let v = a[i * n + k].abs();
-            if v > maxv {
-                maxv = v;
-                p = i;
-            }
-        }
-        if !maxv.is_finite() || maxv == 0.0 {
-            return Err(format!("singular or non-finite matrix at column {k}"));
-        }
-        if p != k {
-            for c in k..n {
-                a.swap(k * n + c, p * n + c);
-            }
-            b.swap(k, p);
-        }
-        let (top, bottom) = a.split_at_mut((k + 1) * n);
-        let rowk = &top[k * n..(k + 1) * n];
-        let piv = rowk[k];
-        let bk = b[k];
-        for (ii, rowi) in bottom.chunks_exact_mut(n).enumerate() {
-            let f = rowi[k] / piv;
-            if f != 0.0 {
-                for (ri, rk) in rowi[k + 1..].iter_mut().zip(&rowk[k + 1..]) {
-                    *ri -= f * rk;
-                }
-                b[k + 1 + ii] -= f * bk;
-            }
-        }
-    }
-    for k in (0..n).rev() {
-        let row = &a[k * n..(k + 1) * n];
-        let mut s = b[k];
-        for (rc, bc) in row[k + 1..].iter().zip(&b[k + 1..]) {
-            s -= rc * bc;
-        }
-        b[k] = s / row[k];
-    }
-    Ok(())
-}
-
-/// Free-surface state on the physical half: nodes 0..=M from the left wall to the right wall.
-#[derive(Clone, Debug)]
-struct State {
-    x: Vec<f64>,
-    z: Vec<f64>,
-    phi: Vec<f64>,
-}
-
 /// Time derivatives and diagnostics from one boundary-value solve.
 struct Rhs {
-    dx: Vec<f64>,
-    dz: Vec<f64>,
-    dphi: Vec<f64>,
+    rate: StageRates,
     volume: f64,
     kinetic: f64,
     potential: f64,
+}
+
+impl std::borrow::Borrow<StageRates> for Rhs {
+    fn borrow(&self) -> &StageRates {
+        &self.rate
+    }
 }
 
 struct Assembled {
@@ -601,9 +529,7 @@ impl Bem {
             pe += zf[j] * zf[j] * xp[j];
         }
         Ok(Rhs {
-            dx,
-            dz,
-            dphi,
+            rate: StageRates { dx, dz, dphi },
             volume: 0.5 * vol,
             kinetic: 0.5 * RHO * 0.5 * ke,
             potential: 0.5 * RHO * GRAV * 0.5 * pe,
@@ -623,6 +549,42 @@ impl Bem {
             let j = k as usize;
             (s.x[j], s.z[j], s.phi[j])
         }
+    }
+
+    /// Surface elevation above h at abscissa xg (4-point Lagrange in x around the first
+    /// bracketing interval).
+    fn gauge(&self, s: &State, xg: f64) -> f64 {
+        let m = self.m;
+        let mut j = 0;
+        while j < m - 1 && !(s.x[j] <= xg && xg <= s.x[j + 1]) {
+            j += 1;
+        }
+        let lo = j as isize - 1;
+        let pts: Vec<(f64, f64, f64)> = (lo..lo + 4).map(|k| self.ghost(s, k)).collect();
+        let mut z = 0.0;
+        for a in 0..4 {
+            let mut w = 1.0;
+            for bb in 0..4 {
+                if bb != a {
+                    w *= (xg - pts[bb].0) / (pts[a].0 - pts[bb].0);
+                }
+            }
+            z += w * pts[a].1;
+        }
+        z - self.depth
+    }
+}
+
+impl MelSurface for Bem {
+    type Rates = Rhs;
+
+    fn rates(&self, s: &State) -> Result<Rhs, String> {
+        self.rhs(s)
+    }
+
+    fn constrain(&self, s: &mut State) {
+        s.x[0] = 0.0;
+        s.x[self.m] = self.len;
     }
 
     /// Longuet-Higgins & Cokelet 5-point smoothing of x, z, phi.
@@ -657,115 +619,23 @@ impl Bem {
     fn regrid(&self, s: &mut State) {
         let m = self.m as isize;
         let pts: Vec<(f64, f64, f64)> = (-3..=m + 3).map(|k| self.ghost(s, k)).collect();
-        let mut sig = vec![0.0; pts.len()];
-        for k in 1..pts.len() {
-            sig[k] = sig[k - 1] + (pts[k].0 - pts[k - 1].0).hypot(pts[k].1 - pts[k - 1].1);
-        }
-        let off = sig[3];
-        for v in &mut sig {
-            *v -= off;
-        }
-        let total = sig[3 + m as usize];
-        let mut out = s.clone();
-        let mut k = 3usize; // index into pts of the left end of the bracketing interval
-        for i in 1..m as usize {
-            let target = total * i as f64 / m as f64;
-            while sig[k + 1] < target {
-                k += 1;
-            }
-            let lo = k - 2;
-            let (mut x, mut z, mut f) = (0.0, 0.0, 0.0);
-            for a in lo..lo + 6 {
-                let mut w = 1.0;
-                for bb in lo..lo + 6 {
-                    if bb != a {
-                        w *= (target - sig[bb]) / (sig[a] - sig[bb]);
-                    }
-                }
-                x += w * pts[a].0;
-                z += w * pts[a].1;
-                f += w * pts[a].2;
-            }
-            out.x[i] = x;
-            out.z[i] = z;
-            out.phi[i] = f;
-        }
-        *s = out;
-    }
-
-    /// Surface elevation above h at abscissa xg (4-point Lagrange in x around the first
-    /// bracketing interval).
-    fn gauge(&self, s: &State, xg: f64) -> f64 {
-        let m = self.m;
-        let mut j = 0;
-        while j < m - 1 && !(s.x[j] <= xg && xg <= s.x[j + 1]) {
-            j += 1;
-        }
-        let lo = j as isize - 1;
-        let pts: Vec<(f64, f64, f64)> = (lo..lo + 4).map(|k| self.ghost(s, k)).collect();
-        let mut z = 0.0;
-        for a in 0..4 {
-            let mut w = 1.0;
-            for bb in 0..4 {
-                if bb != a {
-                    w *= (xg - pts[bb].0) / (pts[a].0 - pts[bb].0);
-                }
-            }
-            z += w * pts[a].1;
-        }
-        z - self.depth
+        regrid_equal_chord(s, &pts, 3);
     }
 }
 
+/// Eq. 29 at this run's depth, height and crest.
 fn eta_profile(cfg: &Config, x: f64) -> (f64, f64) {
-    let hh = cfg.eps * cfg.depth;
-    if hh == 0.0 {
-        return (0.0, 0.0);
-    }
-    let k = (3.0 * hh / (4.0 * cfg.depth.powi(3))).sqrt();
-    let th = (k * (x - cfg.x0)).tanh();
-    let sech2 = 1.0 - th * th;
-    (hh * sech2, -2.0 * k * hh * sech2 * th)
-}
-
-/// d phi_s/dx = u_s + w_s eta' with the MPS "consistent" velocity at z = h + eta.
-fn dphis_dx(cfg: &Config, x: f64) -> f64 {
-    let c = (GRAV * cfg.depth * (1.0 + cfg.eps)).sqrt();
-    let h = cfg.depth;
-    let (e, ep) = eta_profile(cfg, x);
-    c * e / (h + e) - c * h * ep * ep / (h + e)
+    eta29(cfg.depth, cfg.eps * cfg.depth, cfg.x0, x)
 }
 
 fn init_state(cfg: &Config) -> State {
     let m = cfg.m;
-    let gx = [
-        -0.906_179_845_938_664,
-        -0.538_469_310_105_683_1,
-        0.0,
-        0.538_469_310_105_683_1,
-        0.906_179_845_938_664,
-    ];
-    let gw = [
-        0.236_926_885_056_189_1,
-        0.478_628_670_499_366_5,
-        0.568_888_888_888_888_9,
-        0.478_628_670_499_366_5,
-        0.236_926_885_056_189_1,
-    ];
     let x: Vec<f64> = (0..=m).map(|j| cfg.len * j as f64 / m as f64).collect();
     let z: Vec<f64> = x
         .iter()
         .map(|&xx| cfg.depth + eta_profile(cfg, xx).0)
         .collect();
-    let mut phi = vec![0.0; m + 1];
-    for j in 1..=m {
-        let (a, b) = (x[j - 1], x[j]);
-        let mut s = 0.0;
-        for (xi, wi) in gx.iter().zip(&gw) {
-            s += wi * dphis_dx(cfg, 0.5 * (a + b) + 0.5 * (b - a) * xi);
-        }
-        phi[j] = phi[j - 1] + 0.5 * (b - a) * s;
-    }
+    let phi = tangential_surface_potential(cfg.depth, cfg.eps * cfg.depth, cfg.x0, &x);
     State { x, z, phi }
 }
 
@@ -796,45 +666,6 @@ fn initial_diagnostics(cfg: &Config, k1: &Rhs) {
         pe_bem,
         pe
     );
-}
-
-fn axpy(s: &State, h: f64, r: &Rhs) -> State {
-    let f = |v: &[f64], d: &[f64]| {
-        v.iter()
-            .zip(d)
-            .map(|(a, b)| a + h * b)
-            .collect::<Vec<f64>>()
-    };
-    State {
-        x: f(&s.x, &r.dx),
-        z: f(&s.z, &r.dz),
-        phi: f(&s.phi, &r.dphi),
-    }
-}
-
-/// Parabolic refinement of a discrete maximum at index k of equally spaced samples.
-fn refine_max(t: &[f64], v: &[f64], k: usize) -> (f64, f64) {
-    if k == 0 || k + 1 >= v.len() {
-        return (t[k], v[k]);
-    }
-    let (a, b, c) = (v[k - 1], v[k], v[k + 1]);
-    let den = a - 2.0 * b + c;
-    if den >= 0.0 {
-        return (t[k], b);
-    }
-    let d = 0.5 * (a - c) / den;
-    let dt = t[k + 1] - t[k];
-    (t[k] + d * dt, b - 0.25 * (a - c) * d)
-}
-
-fn argmax(v: &[f64]) -> usize {
-    let mut k = 0;
-    for (i, x) in v.iter().enumerate() {
-        if *x > v[k] {
-            k = i;
-        }
-    }
-    k
 }
 
 fn spacing_stats(s: &State) -> (f64, f64) {
@@ -1153,34 +984,13 @@ fn run_time(cfg: &Config) -> Result<Summary, String> {
         if step >= nsteps {
             break;
         }
-        // RK4 (k1 above also feeds the diagnostics); stages 2-4 stop the run on one failure.
-        let stages = || -> Result<(Rhs, Rhs, Rhs), String> {
-            let k2 = bem.rhs(&axpy(&st, 0.5 * dt, &k1))?;
-            let k3 = bem.rhs(&axpy(&st, 0.5 * dt, &k2))?;
-            let k4 = bem.rhs(&axpy(&st, dt, &k3))?;
-            Ok((k2, k3, k4))
-        };
-        let (k2, k3, k4) = match stages() {
-            Ok(k) => k,
-            Err(e) => {
-                failure = Some(format!("solve failed at t = {t:.4}: {e}"));
-                break;
-            }
-        };
-        for i in 0..=cfg.m {
-            st.x[i] += dt / 6.0 * (k1.dx[i] + 2.0 * k2.dx[i] + 2.0 * k3.dx[i] + k4.dx[i]);
-            st.z[i] += dt / 6.0 * (k1.dz[i] + 2.0 * k2.dz[i] + 2.0 * k3.dz[i] + k4.dz[i]);
-            st.phi[i] += dt / 6.0 * (k1.dphi[i] + 2.0 * k2.dphi[i] + 2.0 * k3.dphi[i] + k4.dphi[i]);
+        // RK4 (k1 above also feeds the diagnostics); a failed stage stops the run.
+        let upkeep = (cfg.smooth_every, cfg.regrid_every);
+        if let Err(e) = mel_advance(&bem, &mut st, dt, &k1.rate, step + 1, upkeep) {
+            failure = Some(format!("solve failed at t = {t:.4}: {e}"));
+            break;
         }
-        st.x[0] = 0.0;
-        st.x[cfg.m] = cfg.len;
         step += 1;
-        if cfg.smooth_every > 0 && step.is_multiple_of(cfg.smooth_every) {
-            bem.smooth(&mut st);
-        }
-        if cfg.regrid_every > 0 && step.is_multiple_of(cfg.regrid_every) {
-            bem.regrid(&mut st);
-        }
     }
     let secs = wall.elapsed().as_secs_f64();
     if let Some(f) = &failure {
