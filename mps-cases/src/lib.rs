@@ -174,12 +174,15 @@ pub fn all_cases() -> Vec<Box<dyn Case>> {
         Box::new(solitary_wall::SolitaryWallSweep {
             velocity: solitary::SolitaryVelocity::PaperEq30,
         }),
-        Box::new(solitary_wall::SolitaryFlumeSweep),
+        Box::new(solitary_wall::SolitaryFlumeSweep::default()),
         Box::new(solitary_slope::SolitarySlopeSweep::default()),
         Box::new(landslide::Landslide::default()),
         Box::new(hump_rest()),
         Box::new(solitary_wall_exact()),
         Box::new(solitary_slope_exact()),
+        Box::new(solitary_wall::SolitaryFlumeSweep {
+            start: solitary_wall::FlumeStart::Exact,
+        }),
     ]
 }
 

@@ -831,12 +831,30 @@ impl Probe for FlumeCrestProbe {
     crate::probes::single_table_state!();
 }
 
-/// One member of the celerity flume (case `solitary-flume`): the wave of
-/// `SolitaryWall { h_over_h, consistent velocity }` in the long flume of [`flume_scene`].
+/// The initial state of the celerity flume.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum FlumeStart {
+    /// Eq. 29 with the consistent long-wave velocity: the wall case's wave (`solitary-flume`).
+    #[default]
+    LongWave,
+    /// The exact irrotational solitary wave of the same height (`solitary-flume-exact`,
+    /// [`crate::solitary_exact`]), whose celerity is known exactly.
+    Exact,
+}
+
+/// Source of `flume_celerity_exact_rel_error`.
+pub const EXACT_CELERITY_SOURCE: &str = "exact celerity F sqrt(g h) of the irrotational \
+    solitary wave of this H/h (Babenko equation, Clamond & Dutykh 2013; mps_cases::solitary_exact)";
+
+/// One member of the celerity flume (case `solitary-flume`, or `solitary-flume-exact` with
+/// the exact wave): the wave of `SolitaryWall { h_over_h, consistent velocity }` in the long
+/// flume of [`flume_scene`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SolitaryFlume {
     /// Wave height over still depth.
     pub h_over_h: Real,
+    /// Initial state.
+    pub start: FlumeStart,
 }
 
 impl SolitaryFlume {
@@ -850,13 +868,27 @@ impl SolitaryFlume {
 
 impl Case for SolitaryFlume {
     fn id(&self) -> &'static str {
-        "solitary-flume"
+        SolitaryFlumeSweep { start: self.start }.id()
     }
     fn title(&self) -> &'static str {
-        "Solitary-wave celerity in a 10 m flume (the wave of section 5.2)"
+        SolitaryFlumeSweep { start: self.start }.title()
     }
     fn build(&self, resolution: Real) -> Result<Scene, CaseError> {
-        flume_scene(&self.wall(), resolution)
+        match self.start {
+            FlumeStart::LongWave => flume_scene(&self.wall(), resolution),
+            FlumeStart::Exact => {
+                // the shipped flume member with the exact wave in place of Eq. 29
+                file_scene(&self.wall(), "solitary-flume.toml", FLUME_FILE, resolution)?;
+                let label = format!("H/h={:.2}", self.h_over_h);
+                let set: toml::Table =
+                    toml::from_str("initial.velocity = \"exact\"").expect("a valid override");
+                Ok(
+                    member_file(&self.wall(), "solitary-flume.toml", FLUME_FILE)?
+                        .member_of(&set, &label, None)?
+                        .build_scene(resolution)?,
+                )
+            }
+        }
     }
     fn probes(&self, scene: &Scene) -> Vec<Box<dyn Probe>> {
         let k = self.wall().wave(-scene.params.gravity.y).k();
@@ -888,6 +920,21 @@ impl Case for SolitaryFlume {
                     CELERITY_SOURCE,
                 ));
                 out.push(m);
+                let exact = crate::solitary_exact::ExactSolitaryWave::new(
+                    DEPTH,
+                    hh * DEPTH,
+                    FLUME_X0,
+                    -params.gravity.y,
+                    &crate::solitary_exact::ExactSolitaryParams::default(),
+                );
+                if let Ok(w) = exact {
+                    out.push(Metric::plain(
+                        &key("flume_celerity_exact_rel_error"),
+                        c / w.celerity() - 1.0,
+                        "1",
+                        EXACT_CELERITY_SOURCE,
+                    ));
+                }
                 out.push(Metric::plain(
                     &key("flume_celerity_window_s"),
                     time[b] - time[a],
@@ -900,31 +947,54 @@ impl Case for SolitaryFlume {
     }
 }
 
-/// The celerity flume over the wall sweep's H/h (CLI case `solitary-flume`).
+/// The celerity flume over the wall sweep's H/h (CLI case `solitary-flume`; with the exact
+/// wave, `solitary-flume-exact`).
 #[derive(Clone, Copy, Debug, Default)]
-pub struct SolitaryFlumeSweep;
+pub struct SolitaryFlumeSweep {
+    /// Initial state of every member.
+    pub start: FlumeStart,
+}
+
+impl SolitaryFlumeSweep {
+    fn member(&self, h_over_h: Real) -> SolitaryFlume {
+        SolitaryFlume {
+            h_over_h,
+            start: self.start,
+        }
+    }
+}
 
 impl Case for SolitaryFlumeSweep {
     fn id(&self) -> &'static str {
-        "solitary-flume"
+        match self.start {
+            FlumeStart::LongWave => "solitary-flume",
+            FlumeStart::Exact => "solitary-flume-exact",
+        }
     }
     fn title(&self) -> &'static str {
-        "Solitary-wave celerity in a 10 m flume (the waves of section 5.2)"
+        match self.start {
+            FlumeStart::LongWave => {
+                "Solitary-wave celerity in a 10 m flume (the waves of section 5.2)"
+            }
+            FlumeStart::Exact => {
+                "Celerity of the exact solitary wave in a 10 m flume (verification)"
+            }
+        }
     }
     fn build(&self, resolution: Real) -> Result<Scene, CaseError> {
-        SolitaryFlume { h_over_h: 0.40 }.build(resolution)
+        self.member(0.40).build(resolution)
     }
     fn probes(&self, scene: &Scene) -> Vec<Box<dyn Probe>> {
-        SolitaryFlume { h_over_h: 0.40 }.probes(scene)
+        self.member(0.40).probes(scene)
     }
     fn metrics(&self, params: &SolverParams, end: Real, tables: &[ProbeTable]) -> Vec<Metric> {
-        SolitaryFlume { h_over_h: 0.40 }.metrics(params, end, tables)
+        self.member(0.40).metrics(params, end, tables)
     }
     fn sweep(&self) -> Vec<(String, Box<dyn Case>)> {
         SWEEP
             .iter()
             .map(|&hh| {
-                let c: Box<dyn Case> = Box::new(SolitaryFlume { h_over_h: hh });
+                let c: Box<dyn Case> = Box::new(self.member(hh));
                 (format!("[H/h={hh:.2}]"), c)
             })
             .collect()

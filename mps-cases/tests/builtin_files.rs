@@ -149,7 +149,10 @@ fn every_solitary_flume_member_is_its_file() {
             h_over_h: hh,
             velocity: SolitaryVelocity::Consistent,
         };
-        let flume = solitary_wall::SolitaryFlume { h_over_h: hh };
+        let flume = solitary_wall::SolitaryFlume {
+            h_over_h: hh,
+            start: solitary_wall::FlumeStart::LongWave,
+        };
         check(
             &format!("solitary-flume H/h={hh:.2}"),
             &flume,
@@ -240,4 +243,51 @@ fn shipped_sweeps_list_the_builtin_members() {
         labels("solitary-slope.toml", solitary_slope::CASE_FILE),
         slope
     );
+}
+
+/// `solitary-flume-exact` is the shipped flume with the exact wave: the same walls (bit for
+/// bit) and every fluid particle under the exact surface with the exact velocity there.
+#[test]
+fn exact_flume_is_the_flume_with_the_exact_wave() {
+    use mps_cases::solitary_exact::{ExactSolitaryParams, ExactSolitaryWave};
+    use mps_cases::Case;
+    let member = |start| solitary_wall::SolitaryFlume {
+        h_over_h: 0.40,
+        start,
+    };
+    let exact = member(solitary_wall::FlumeStart::Exact).build(0.5).unwrap();
+    let long_wave = member(solitary_wall::FlumeStart::LongWave)
+        .build(0.5)
+        .unwrap();
+    let solid = |s: &mps_cases::Scene| -> Vec<(u64, u64)> {
+        let p = &s.particles;
+        (0..p.len())
+            .filter(|&i| p.kind[i] != mps_core::ParticleKind::Fluid)
+            .map(|i| (p.pos[i].x.to_bits(), p.pos[i].y.to_bits()))
+            .collect()
+    };
+    assert_eq!(solid(&exact), solid(&long_wave));
+    let depth = 0.5;
+    let w = ExactSolitaryWave::new(
+        depth,
+        0.4 * depth,
+        solitary_wall::FLUME_X0,
+        9.81,
+        &ExactSolitaryParams::default(),
+    )
+    .unwrap();
+    let p = &exact.particles;
+    let mut n = 0;
+    for i in (0..p.len()).filter(|&i| p.kind[i] == mps_core::ParticleKind::Fluid) {
+        let r = p.pos[i];
+        assert!(r.y < depth + w.eta(r.x), "above the exact surface at {r:?}");
+        let v = w.velocity(r.x, r.y).unwrap();
+        assert!(
+            (p.vel[i] - v).norm() < 1e-13,
+            "{r:?}: {:?} vs {v:?}",
+            p.vel[i]
+        );
+        n += 1;
+    }
+    assert!(n > 1000, "{n} fluid particles");
 }

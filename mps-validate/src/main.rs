@@ -51,7 +51,8 @@ enum Command {
     Run {
         /// Case name (still-water, solitary-wall = the H/h sweep, solitary-wall-eq30,
         /// solitary-flume, solitary-slope, landslide; hump-rest, solitary-wall-exact and
-        /// solitary-slope-exact = the verification sweeps against potential flow) or a TOML case file
+        /// solitary-slope-exact = the verification sweeps against potential flow;
+        /// solitary-flume-exact = the exact wave's celerity) or a TOML case file
         /// (docs/case-format.md).
         case: String,
         /// Turbulence closure: none, constant, mixing-length, k-epsilon (default: none, or

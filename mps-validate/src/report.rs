@@ -195,6 +195,8 @@ pub fn matrix(profile: Profile) -> Vec<RunKey> {
     }
     keys.push(key("solitary-wall-eq30", ClosureSpec::None, ho, 1));
     keys.push(key("solitary-flume", ClosureSpec::None, ho, 1));
+    // The exact solitary wave in the same flume (verification: its celerity is known exactly).
+    keys.push(key("solitary-flume-exact", ClosureSpec::None, ho, 1));
     for closure in ClosureSpec::all() {
         keys.push(key("solitary-slope", closure, ho, 1));
     }
@@ -2004,33 +2006,39 @@ fn solitary_wall_section(d: &mut Doc, rows: &[MetricRow]) {
         .collect();
     d.push(Block::Table(header, body));
     d.push(Block::Para("Paper's Eq. 32: a = 2.862, b = 1.230.".into()));
+    // One row per flume case and closure: the celerity against sqrt(g (h + H)) (the issue's
+    // acceptance) and against the exact solitary-wave celerity of the same H/h.
     let flume: Vec<Vec<String>> = {
-        let mut cls: Vec<String> = Vec::new();
-        for r in rows.iter().filter(|r| r.case == "solitary-flume") {
-            if !cls.contains(&r.closure) {
-                cls.push(r.closure.clone());
+        let mut keys: Vec<(String, String)> = Vec::new();
+        for r in rows
+            .iter()
+            .filter(|r| matches!(r.case.as_str(), "solitary-flume" | "solitary-flume-exact"))
+        {
+            let k = (r.case.clone(), r.closure.clone());
+            if !keys.contains(&k) {
+                keys.push(k);
             }
         }
-        cls.iter()
-            .map(|cl| {
-                let mut row = vec!["solitary-flume".to_string(), cl.clone()];
+        keys.iter()
+            .map(|(case, cl)| {
+                let mut row = vec![case.clone(), cl.clone()];
                 for h in SWEEP {
-                    let e = get(
-                        "solitary-flume",
-                        cl,
-                        &format!("flume_celerity_rel_error[H/h={h:.2}]"),
+                    let m = |name: &str| get(case, cl, &format!("{name}[H/h={h:.2}]"));
+                    row.push(
+                        match (
+                            m("flume_celerity_rel_error"),
+                            m("flume_celerity_exact_rel_error"),
+                            m("flume_celerity_window_s"),
+                        ) {
+                            (Some(e), Some(x), Some(w)) => format!(
+                                "{:+.2}% / {:+.2}% ({:.2} s)",
+                                100.0 * e.value,
+                                100.0 * x.value,
+                                w.value
+                            ),
+                            _ => "-".into(),
+                        },
                     );
-                    let w = get(
-                        "solitary-flume",
-                        cl,
-                        &format!("flume_celerity_window_s[H/h={h:.2}]"),
-                    );
-                    row.push(match (e, w) {
-                        (Some(e), Some(w)) => {
-                            format!("{:+.2}% ({:.2} s)", 100.0 * e.value, w.value)
-                        }
-                        _ => "-".into(),
-                    });
                 }
                 row
             })
@@ -2044,7 +2052,12 @@ fn solitary_wall_section(d: &mut Doc, rows: &[MetricRow]) {
                 .map(|x| format!("celerity err @{x:.2} (window)")),
         );
         d.push(Block::Para(
-            "Crest celerity in the 10 m flume against sqrt(g (h + H)) (acceptance: within 2%, the solitary-wave issue):".into(),
+            "Crest celerity in the 10 m flume against sqrt(g (h + H)) (acceptance: within 2%, the solitary-wave issue) \
+             / against the exact celerity of a solitary wave of the same H/h (F sqrt(g h) from the Babenko equation, \
+             mps_cases::solitary_exact; F = 1.1375 at 0.30, 1.2500 at 0.60, 0.2-1.2% below sqrt(1 + H/h)). \
+             solitary-flume-exact starts from that exact wave (verification, not in the paper): its crest speed \
+             measures the MPS propagation error alone; solitary-flume starts from Eq. 29 with the long-wave velocity, \
+             which is not a steady wave of the Euler equations and adjusts as it travels.".into(),
         ));
         d.push(Block::Table(h, flume));
     }

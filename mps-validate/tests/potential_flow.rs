@@ -257,7 +257,7 @@ fn slope_solver_at_90_degrees_reproduces_the_wall_solver() {
 /// MPS started from the same wave converges to it. Measured 2026-12-20 (closure none):
 /// potential flow R/h = 1.06359 (200 panels; 1.06355 with 100, used here), MPS R/h = 0.9323
 /// (-12.3%) at resolution 1 and 0.9860 (-7.3%) at resolution 2 (about 17 s and 110 s on one
-/// core; -3.6% at resolution 4, docs/slope-runup-potential-flow.md). The run-up film on the
+/// core; -3.9% at resolution 4, docs/slope-runup-potential-flow.md). The run-up film on the
 /// slope is thinner than the wall's sheet, so the MPS converges more slowly than on the wall,
 /// and single run-up maxima scatter by ~2% with the time-step sequence (the same run landing
 /// on four more probe times gave -14.3% / -7.7%): bounds 20% at resolution 1, 11% at
