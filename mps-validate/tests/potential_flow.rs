@@ -50,13 +50,21 @@ fn result_value(text: &str, key: &str) -> f64 {
         .unwrap_or_else(|| panic!("no '{key}' in: {line}"))
 }
 
-/// The `R_over_h_200_panels` column (the fourth) of the reference CSV row for `hh`.
-fn filed_200_panels(csv: &str, hh: &str) -> f64 {
+/// Column `col` of the reference CSV row whose column `key_col` is `key`.
+fn filed(csv: &str, key_col: usize, key: &str, col: usize) -> f64 {
     csv.lines()
-        .find(|l| l.starts_with(&format!("{hh},")))
-        .and_then(|row| row.split(',').nth(3))
+        .find(|l| l.split(',').nth(key_col) == Some(key))
+        .and_then(|row| row.split(',').nth(col))
         .and_then(|v| v.parse().ok())
-        .unwrap_or_else(|| panic!("no R/h at 200 panels for H/h = {hh} in the reference"))
+        .unwrap_or_else(|| panic!("no column {col} for {key} in the reference"))
+}
+
+/// The MPS run-up errors of `case` at resolutions 1 and 2 against the run-up `r` (m).
+fn mps_errors(case: &casefile::CaseFile, r: f64, what: &str) -> (f64, f64) {
+    let e1 = mps_runup(case, 1.0) / r - 1.0;
+    let e2 = mps_runup(case, 2.0) / r - 1.0;
+    eprintln!("{what}, MPS vs potential flow: resolution 1 {e1:+.4}, resolution 2 {e2:+.4}");
+    (e1, e2)
 }
 
 /// The MPS run-up R (m) of `case` at `resolution`.
@@ -102,7 +110,7 @@ fn hump_from_rest_converges_to_potential_flow() {
     // The report's reference file must be what this solver computes (its 200-panel column,
     // to its quoted uncertainty of 1e-4 in R/h).
     let csv = include_str!("../../reference-data/potential_flow_hump_rest/runup.csv");
-    let filed = filed_200_panels(csv, "0.75");
+    let filed = filed(csv, 0, "0.75", 3);
     assert!(
         (r_bem_fine / DEPTH - filed).abs() < 1e-4,
         "{} vs {filed}",
@@ -188,16 +196,15 @@ fn exact_solitary_wave_on_the_wall_converges_to_potential_flow() {
         "  R/h = ",
     );
     let csv = include_str!("../../reference-data/potential_flow_solitary_wall/runup.csv");
-    let filed = filed_200_panels(csv, "0.40");
+    // the R_over_h_200_panels column
+    let filed = filed(csv, 0, "0.40", 3);
     // The shipped reference is what the solver computes (to its quoted uncertainty, 1e-3).
     assert!((filed - computed).abs() < 1e-3, "{filed} vs {computed}");
     let r_bem = computed * DEPTH;
     let case = mps_cases::solitary_wall_exact()
         .member("H/h=0.40")
         .expect("member");
-    let e1 = mps_runup(&case, 1.0) / r_bem - 1.0;
-    let e2 = mps_runup(&case, 2.0) / r_bem - 1.0;
-    eprintln!("exact wave, MPS vs potential flow: resolution 1 {e1:+.4}, resolution 2 {e2:+.4}");
+    let (e1, e2) = mps_errors(&case, r_bem, "exact wave");
     assert!(e1.abs() < 0.08, "resolution 1: {e1:+.4}");
     assert!(e2.abs() < 0.04, "resolution 2: {e2:+.4}");
     assert!(e2.abs() < e1.abs(), "no convergence: {e1:+.4} -> {e2:+.4}");
@@ -240,12 +247,7 @@ fn slope_solver_at_90_degrees_reproduces_the_wall_solver() {
         "100",
     ]);
     let csv = include_str!("../../reference-data/potential_flow_solitary_wall/runup.csv");
-    let wall: f64 = csv
-        .lines()
-        .find(|l| l.starts_with("0.40,"))
-        .and_then(|row| row.split(',').nth(2))
-        .and_then(|v| v.parse().ok())
-        .expect("wall reference at H/h = 0.40");
+    let wall = filed(csv, 0, "0.40", 2);
     assert!(
         (slope / wall - 1.0).abs() < 0.004,
         "slope solver at 90 deg {slope} vs wall solver {wall}"
@@ -268,21 +270,15 @@ fn exact_solitary_wave_on_the_slope_converges_to_potential_flow() {
         "--depth", "0.5", "--m", "100", "--smooth", "5", "--print", "100",
     ]);
     let csv = include_str!("../../reference-data/potential_flow_solitary_slope/runup.csv");
-    let filed: f64 = csv
-        .lines()
-        .find(|l| l.split(',').nth(1) == Some("0.50"))
-        .and_then(|row| row.split(',').nth(3))
-        .and_then(|v| v.parse().ok())
-        .expect("100-panel reference at h = 0.50");
+    // the R_over_h_100_panels column of the h = 0.50 row
+    let filed = filed(csv, 1, "0.50", 3);
     // The shipped reference is what the solver computes (to its quoted uncertainty, 5e-4).
     assert!((filed - computed).abs() < 5e-4, "{filed} vs {computed}");
     let r_bem = computed * DEPTH;
     let case = mps_cases::solitary_slope_exact()
         .member("h=0.50")
         .expect("member");
-    let e1 = mps_runup(&case, 1.0) / r_bem - 1.0;
-    let e2 = mps_runup(&case, 2.0) / r_bem - 1.0;
-    eprintln!("exact wave on the slope, MPS vs potential flow: resolution 1 {e1:+.4}, resolution 2 {e2:+.4}");
+    let (e1, e2) = mps_errors(&case, r_bem, "exact wave on the slope");
     assert!(e1.abs() < 0.20, "resolution 1: {e1:+.4}");
     assert!(e2.abs() < 0.11, "resolution 2: {e2:+.4}");
     assert!(
