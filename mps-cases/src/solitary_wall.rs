@@ -657,12 +657,15 @@ pub fn member_file(case: &SolitaryWall, name: &str, text: &str) -> Result<CaseFi
     let m = casefile::shipped(name, text)?.member(&label)?;
     Ok(match case.velocity {
         SolitaryVelocity::Consistent => m,
-        SolitaryVelocity::PaperEq30 => {
-            let set: toml::Table =
-                toml::from_str("initial.velocity = \"paper-eq30\"").expect("a valid override");
-            m.member_of(&set, &label, None)?
-        }
+        SolitaryVelocity::PaperEq30 => with_velocity(m, &label, "paper-eq30")?,
     })
+}
+
+/// The member `label` of `m` with `initial.velocity = "<velocity>"` merged in.
+fn with_velocity(m: CaseFile, label: &str, velocity: &str) -> Result<CaseFile, CaseError> {
+    let set: toml::Table =
+        toml::from_str(&format!("initial.velocity = \"{velocity}\"")).expect("a valid override");
+    Ok(m.member_of(&set, label, None)?)
 }
 
 /// The scene of `case` from the shipped file `name` at `resolution` (the same checks of
@@ -673,6 +676,12 @@ fn file_scene(
     text: &str,
     resolution: Real,
 ) -> Result<Scene, CaseError> {
+    check_member(case, resolution)?;
+    Ok(member_file(case, name, text)?.build_scene(resolution)?)
+}
+
+/// The checks of [`file_scene`]: H/h in (0, 0.8) and at least 4 rows in the depth.
+fn check_member(case: &SolitaryWall, resolution: Real) -> Result<(), CaseError> {
     if !(case.h_over_h > 0.0 && case.h_over_h < 0.8) {
         return Err(CaseError::InvalidOption(format!(
             "H/h = {} outside (0, 0.8)",
@@ -680,7 +689,7 @@ fn file_scene(
         )));
     }
     rows(resolution)?;
-    Ok(member_file(case, name, text)?.build_scene(resolution)?)
+    Ok(())
 }
 
 /// The scene of `case`'s wave (h, H, initial velocity, spacing) in a tank of length
@@ -878,15 +887,10 @@ impl Case for SolitaryFlume {
             FlumeStart::LongWave => flume_scene(&self.wall(), resolution),
             FlumeStart::Exact => {
                 // the shipped flume member with the exact wave in place of Eq. 29
-                file_scene(&self.wall(), "solitary-flume.toml", FLUME_FILE, resolution)?;
+                check_member(&self.wall(), resolution)?;
                 let label = format!("H/h={:.2}", self.h_over_h);
-                let set: toml::Table =
-                    toml::from_str("initial.velocity = \"exact\"").expect("a valid override");
-                Ok(
-                    member_file(&self.wall(), "solitary-flume.toml", FLUME_FILE)?
-                        .member_of(&set, &label, None)?
-                        .build_scene(resolution)?,
-                )
+                let m = member_file(&self.wall(), "solitary-flume.toml", FLUME_FILE)?;
+                Ok(with_velocity(m, &label, "exact")?.build_scene(resolution)?)
             }
         }
     }

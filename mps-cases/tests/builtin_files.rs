@@ -13,6 +13,8 @@ use mps_cases::solitary_wall::{self, SolitaryWall};
 use mps_cases::still_water::StillWater;
 use mps_cases::{casefile, Case, Scene};
 
+mod common;
+
 fn bits(v: &[mps_core::math::Vec2]) -> Vec<(u64, u64)> {
     v.iter().map(|r| (r.x.to_bits(), r.y.to_bits())).collect()
 }
@@ -249,8 +251,6 @@ fn shipped_sweeps_list_the_builtin_members() {
 /// bit) and every fluid particle under the exact surface with the exact velocity there.
 #[test]
 fn exact_flume_is_the_flume_with_the_exact_wave() {
-    use mps_cases::solitary_exact::{ExactSolitaryParams, ExactSolitaryWave};
-    use mps_cases::Case;
     let member = |start| solitary_wall::SolitaryFlume {
         h_over_h: 0.40,
         start,
@@ -267,27 +267,7 @@ fn exact_flume_is_the_flume_with_the_exact_wave() {
             .collect()
     };
     assert_eq!(solid(&exact), solid(&long_wave));
-    let depth = 0.5;
-    let w = ExactSolitaryWave::new(
-        depth,
-        0.4 * depth,
-        solitary_wall::FLUME_X0,
-        9.81,
-        &ExactSolitaryParams::default(),
-    )
-    .unwrap();
-    let p = &exact.particles;
-    let mut n = 0;
-    for i in (0..p.len()).filter(|&i| p.kind[i] == mps_core::ParticleKind::Fluid) {
-        let r = p.pos[i];
-        assert!(r.y < depth + w.eta(r.x), "above the exact surface at {r:?}");
-        let v = w.velocity(r.x, r.y).unwrap();
-        assert!(
-            (p.vel[i] - v).norm() < 1e-13,
-            "{r:?}: {:?} vs {v:?}",
-            p.vel[i]
-        );
-        n += 1;
-    }
+    let wave = (0.5, 0.4 * 0.5, solitary_wall::FLUME_X0);
+    let n = common::assert_exact_wave(&exact, wave, |_| true);
     assert!(n > 1000, "{n} fluid particles");
 }

@@ -13,6 +13,9 @@ use mps_core::{ClosureSpec, OperatorVariant};
 use proptest::prelude::*;
 use std::path::Path;
 
+mod common;
+use common::assert_exact_wave;
+
 fn shipped(name: &str) -> CaseFile {
     let path = casefile::shipped_dir().join(name);
     casefile::load(&path).unwrap_or_else(|e| panic!("{e}"))
@@ -896,35 +899,6 @@ fn solitary_hump_released_from_rest() {
     );
 }
 
-/// Every fluid particle of `scene` lies under the exact H/h = 0.4 wave (h = 0.5 m, crest at
-/// 1.2 m), satisfies `inside`, and carries the exact velocity at its position (1e-13 m/s);
-/// returns how many were checked.
-fn assert_exact_wave(scene: &mps_cases::Scene, inside: impl Fn(mps_core::Vec2) -> bool) -> usize {
-    use mps_cases::solitary_exact::{ExactSolitaryParams, ExactSolitaryWave};
-    let w = ExactSolitaryWave::new(0.5, 0.2, 1.2, 9.81, &ExactSolitaryParams::default()).unwrap();
-    let p = &scene.particles;
-    let mut checked = 0;
-    for i in 0..p.len() {
-        if p.kind[i] != mps_core::ParticleKind::Fluid {
-            continue;
-        }
-        let r = p.pos[i];
-        assert!(
-            r.y < 0.5 + w.eta(r.x),
-            "particle above the surface at {r:?}"
-        );
-        assert!(inside(r), "particle outside the fluid region at {r:?}");
-        let v = w.velocity(r.x, r.y).unwrap();
-        assert!(
-            (p.vel[i] - v).norm() < 1e-13,
-            "{r:?}: {:?} vs {v:?}",
-            p.vel[i]
-        );
-        checked += 1;
-    }
-    checked
-}
-
 /// `initial.velocity = "exact"` fills the tank with the exact solitary wave: every fluid
 /// particle lies below the exact surface and carries the exact velocity at its position
 /// (checked against `solitary_exact` directly, so the fill and the dispatch are tested, not
@@ -937,7 +911,7 @@ fn exact_solitary_start() {
     let exact = casefile::from_str(text, "exact.toml", Path::new("."))
         .and_then(|c| c.build_scene(1.0))
         .expect("exact scene");
-    let checked = assert_exact_wave(&exact, |_| true);
+    let checked = assert_exact_wave(&exact, (0.5, 0.2, 1.2), |_| true);
     assert!(checked > 1400, "{checked} fluid particles");
     let long_wave = casefile::from_str(
         &replace(text, "velocity = \"exact\"", "velocity = \"consistent\""),
@@ -987,6 +961,6 @@ fn exact_solitary_start_on_the_slope() {
     };
     assert_eq!(solid(&exact), solid(&shipped), "walls and dummies differ");
     let x_toe = 3.0 - 1.0 / 60.0;
-    let checked = assert_exact_wave(&exact, |r| r.y > r.x - x_toe);
+    let checked = assert_exact_wave(&exact, (0.5, 0.2, 1.2), |r| r.y > r.x - x_toe);
     assert!(checked > 1500, "{checked} fluid particles");
 }

@@ -84,7 +84,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use mps_validate::bem::{
-    eta29, lu_solve, mel_advance, parse_f64, parse_list, parse_usize, refine_max,
+    argmax, eta29, lu_solve, mel_advance, parse_f64, parse_list, parse_usize, refine_max,
     regrid_equal_chord, tangential_surface_potential, MelSurface, StageRates,
     SurfaceState as State, GRAV, RHO,
 };
@@ -379,49 +379,52 @@ impl Bem {
         pts.extend_from_slice(&slope);
         let nn = m + 1 + k;
         let nu = nn; // unknowns: q_0..q_m, phi_{m+1}..phi_{m+k}
+                     // Contact double node: where the surface meets the slope at an angle, the velocity
+                     // there is fixed by the Dirichlet data alone (Grilli et al. 1989's compatibility
+                     // condition): u = alpha tau (no flux through the slope) and u . t_s = dphi/ds along the
+                     // surface, so q_M = alpha tau . n_s replaces the BIE row of the corner, which is only
+                     // first-order accurate there. Degenerate when the surface meets the slope at a right
+                     // angle (a vertical wall): then the BIE row is kept.
+        let qm = self.contact_q(s);
         let mut a = vec![0.0; nu * nu];
         let mut rhs = vec![0.0; nu];
         // rows are independent (and each is summed in a fixed order): the result does not
-        // depend on the number of threads
+        // depend on the number of threads; each thread reuses one pair of row buffers
         a.par_chunks_mut(nu)
             .zip(rhs.par_iter_mut())
             .enumerate()
-            .for_each(|(i, (row, r))| {
-                let mut hrow = vec![0.0; nn];
-                let mut grow = vec![0.0; m + 1];
-                let p = pts[i];
-                for j in 0..nn - 1 {
-                    let (ga, hb) = panel_g(p, pts[j], pts[j + 1]);
-                    hrow[j] += hb[0];
-                    hrow[j + 1] += hb[1];
-                    if j < m {
-                        // surface panel: q linear between q_j and q_{j+1} (surface side)
-                        grow[j] += ga[0];
-                        grow[j + 1] += ga[1];
+            .for_each_init(
+                || (vec![0.0; nn], vec![0.0; m + 1]),
+                |(hrow, grow), (i, (row, r))| {
+                    if let (true, Some(q)) = (i == m, qm) {
+                        row[m] = 1.0;
+                        *r = q;
+                        return;
                     }
-                }
-                let sum: f64 = hrow.iter().sum();
-                hrow[i] -= sum;
-                let mut acc = 0.0;
-                for j in 0..=m {
-                    row[j] = -grow[j];
-                    acc -= hrow[j] * s.phi[j];
-                }
-                row[m + 1..nn].copy_from_slice(&hrow[m + 1..nn]);
-                *r = acc;
-            });
-        // Contact double node: where the surface meets the slope at an angle, the velocity
-        // there is fixed by the Dirichlet data alone (Grilli et al. 1989's compatibility
-        // condition): u = alpha tau (no flux through the slope) and u . t_s = dphi/ds along the
-        // surface, so q_M = alpha tau . n_s replaces the BIE row of the corner, which is only
-        // first-order accurate there. Degenerate when the surface meets the slope at a right
-        // angle (a vertical wall): then the BIE row is kept.
-        if let Some(qm) = self.contact_q(s) {
-            let row = &mut a[m * nu..(m + 1) * nu];
-            row.iter_mut().for_each(|v| *v = 0.0);
-            row[m] = 1.0;
-            rhs[m] = qm;
-        }
+                    hrow.fill(0.0);
+                    grow.fill(0.0);
+                    let p = pts[i];
+                    for j in 0..nn - 1 {
+                        let (ga, hb) = panel_g(p, pts[j], pts[j + 1]);
+                        hrow[j] += hb[0];
+                        hrow[j + 1] += hb[1];
+                        if j < m {
+                            // surface panel: q linear between q_j and q_{j+1} (surface side)
+                            grow[j] += ga[0];
+                            grow[j + 1] += ga[1];
+                        }
+                    }
+                    let sum: f64 = hrow.iter().sum();
+                    hrow[i] -= sum;
+                    let mut acc = 0.0;
+                    for j in 0..=m {
+                        row[j] = -grow[j];
+                        acc -= hrow[j] * s.phi[j];
+                    }
+                    row[m + 1..nn].copy_from_slice(&hrow[m + 1..nn]);
+                    *r = acc;
+                },
+            );
         lu_solve(&mut a, nu, &mut rhs)?;
         let q = rhs[..=m].to_vec();
         let phis = rhs[m + 1..].to_vec();
@@ -678,6 +681,8 @@ fn run(cfg: &Config, h: f64, csv: Option<String>) -> Result<Summary, String> {
     let mut stopped = None;
     let mut next_print = 0.0;
     let mut step = 0usize;
+    let bound = 10.0 * (h + cfg.height) + cfg.toe;
+    let mut zmax = f64::NEG_INFINITY;
     loop {
         let t = step as f64 * dt;
         let k1 = match bem.rhs(&st) {
@@ -687,7 +692,6 @@ fn run(cfg: &Config, h: f64, csv: Option<String>) -> Result<Summary, String> {
                 break;
             }
         };
-        let bound = 10.0 * (h + cfg.height) + cfg.toe;
         if st.x.iter().chain(&st.z).any(|v| !(v.abs() < bound))
             || st.phi.iter().any(|v| !v.is_finite())
         {
@@ -711,6 +715,7 @@ fn run(cfg: &Config, h: f64, csv: Option<String>) -> Result<Summary, String> {
         let eta_c = st.z[cfg.m] - h;
         ts.push(t);
         zc.push(eta_c);
+        zmax = zmax.max(eta_c);
         if let Some(f) = file.as_mut() {
             writeln!(
                 f,
@@ -731,7 +736,6 @@ fn run(cfg: &Config, h: f64, csv: Option<String>) -> Result<Summary, String> {
             next_print += cfg.print_every;
         }
         // stop once the contact has fallen 0.1 H below its maximum (the run-up is over)
-        let zmax = zc.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         if !cfg.full
             && cfg.height > 0.0
             && zmax > 0.5 * cfg.height
@@ -753,13 +757,7 @@ fn run(cfg: &Config, h: f64, csv: Option<String>) -> Result<Summary, String> {
     if ts.is_empty() {
         return Err(String::from("no time step completed"));
     }
-    let mut k = 0;
-    for (i, v) in zc.iter().enumerate() {
-        if *v > zc[k] {
-            k = i;
-        }
-    }
-    let (t_max, r) = refine_max(&ts, &zc, k);
+    let (t_max, r) = refine_max(&ts, &zc, argmax(&zc));
     if let Some(s) = &stopped {
         println!("# STOPPED: {s}");
     }
