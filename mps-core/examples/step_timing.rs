@@ -32,44 +32,32 @@ fn main() {
     for _ in 0..3 {
         sim.step().expect("step");
     }
-    let mut acc = [0.0f64; 7];
+    let mut acc = mps_core::step::StageTimes::default();
     let mut iters = 0;
     let t0 = std::time::Instant::now();
     let cpu0 = cpu_s();
     for _ in 0..steps {
         let r = sim.step().expect("step");
-        let t = r.times;
-        for (a, v) in acc.iter_mut().zip([
-            t.neighbours,
-            t.closure,
-            t.predictor,
-            t.ppe_assembly,
-            t.ppe_solve,
-            t.correction,
-            t.ppe_setup,
-        ]) {
-            *a += v;
-        }
+        acc.accumulate(&r.times);
         iters += r.ppe.iterations;
-        if iters == 0 {}
     }
     let wall = t0.elapsed().as_secs_f64();
     let cpu = cpu_s() - cpu0;
     let ms = |v: f64| 1e3 * v / steps as f64;
+    let stages: Vec<String> = acc
+        .stages()
+        .iter()
+        .map(|(name, t)| format!("{name} {:.2}", ms(*t)))
+        .collect();
     println!(
-        "N={np} unknowns={} solver={:?} iters/step={:.1} step={:.2} ms (cpu {:.2} ms) | nb {:.2} clos {:.2} pred {:.2} asm {:.2} solve {:.2} (setup {:.2}) corr {:.2}",
+        "N={np} unknowns={} solver={:?} iters/step={:.1} step={:.2} ms (cpu {:.2} ms) | {} (setup {:.2})",
         sim.last.ppe.unknowns,
         sim.last.ppe.solver,
         iters as f64 / steps as f64,
         ms(wall),
         ms(cpu),
-        ms(acc[0]),
-        ms(acc[1]),
-        ms(acc[2]),
-        ms(acc[3]),
-        ms(acc[4]),
-        ms(acc[6]),
-        ms(acc[5])
+        stages.join(" "),
+        ms(acc.ppe_setup),
     );
 }
 

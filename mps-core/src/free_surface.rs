@@ -8,9 +8,50 @@
 
 use crate::grid::Neighbours;
 use crate::math::{Real, Vec2};
+use crate::operators::neighbour_count_into;
 use crate::particles::ParticleKind;
-use crate::weight::{Standard, WeightFn};
+use crate::weight::{Reference, Standard, WeightFn};
 use rayon::prelude::*;
+
+/// The free-surface test of the step: Eq. 28 with threshold `beta`, then the sub-checks that
+/// clear false flags inside the fluid (neighbour count, NPCD), each optional.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfaceTest {
+    /// Threshold `beta` of Eq. 28 (`SolverParams::beta`).
+    pub beta: Real,
+    /// Neighbour-count ratio of [`flag_by_count`] (`None` = off;
+    /// `SolverParams::surface_count_ratio`).
+    pub count_ratio: Option<Real>,
+    /// NPCD threshold of [`flag_by_npcd`] as a fraction of `l0` (`None` = off;
+    /// `SolverParams::surface_npcd`).
+    pub npcd: Option<Real>,
+}
+
+impl SurfaceTest {
+    /// Surface flags from the number density `n` (Eq. 4 weight, number-density radius) into
+    /// `surface`; `count` is scratch for the neighbour counts (resized, reused).
+    #[allow(clippy::too_many_arguments)]
+    pub fn flag_into(
+        &self,
+        reference: &Reference,
+        nb: &Neighbours,
+        kind: &[ParticleKind],
+        n: &[Real],
+        count: &mut Vec<u32>,
+        surface: &mut [bool],
+    ) {
+        let sums = &reference.number_density;
+        flag_surface_into(kind, n, self.beta, sums.n0, surface);
+        if let Some(ratio) = self.count_ratio {
+            count.resize(n.len(), 0);
+            neighbour_count_into(nb, sums.re, count);
+            flag_by_count(kind, count, ratio, sums.count, surface);
+        }
+        if let Some(th) = self.npcd {
+            flag_by_npcd(nb, kind, sums.re, reference.l0, th, surface);
+        }
+    }
+}
 
 /// Writes the surface flag of every particle.
 pub fn flag_surface_into(

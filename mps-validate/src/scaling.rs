@@ -136,7 +136,10 @@ pub fn measure(resolution: f64, threads: usize, opts: &ScalingOptions) -> Result
         let wall = t0.elapsed().as_secs_f64();
         let cpu = cpu_seconds() - c0;
         let per = |s: f64| 1e3 * s / opts.steps as f64;
-        let rest = wall - times.neighbours - times.ppe_assembly - times.ppe_solve;
+        // The `neighbours` column keeps its meaning: search, number densities and the
+        // free-surface test (one timer before the step had named stages).
+        let neighbours = times.neighbours + times.number_density + times.free_surface;
+        let rest = wall - neighbours - times.ppe_assembly - times.ppe_solve;
         Ok(ScalingRow {
             resolution,
             particles,
@@ -144,7 +147,7 @@ pub fn measure(resolution: f64, threads: usize, opts: &ScalingOptions) -> Result
             threads,
             steps: opts.steps,
             ms_per_step: per(wall),
-            neighbours_ms: per(times.neighbours),
+            neighbours_ms: per(neighbours),
             assembly_ms: per(times.ppe_assembly),
             solve_ms: per(times.ppe_solve),
             rest_ms: per(rest),
