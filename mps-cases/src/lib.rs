@@ -19,6 +19,7 @@ pub mod still_water;
 pub use control::{RunControl, SnapshotFormat};
 use mps_core::body::RigidBody;
 use mps_core::math::Real;
+use mps_core::step::StageTimes;
 use mps_core::{ClosureSpec, MpsError, OperatorVariant, ParticleSet, Simulation, SolverParams};
 use probes::{Diagnostics, Probe, ProbeTable};
 use std::time::Instant;
@@ -136,6 +137,49 @@ pub struct RunOutput {
     /// The solver error that ended the run early, if any (tables and metrics then cover
     /// the run up to that point, and a `failed_at_s` metric is present).
     pub error: Option<String>,
+    /// Where the run's time went (zero for a run read back from a cache).
+    pub timings: RunTimings,
+}
+
+/// Where the wall time of a run went (s): the solver's stages ([`StageTimes`]), the probes
+/// and the output (snapshots, checkpoints). Sweeps sum their members.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct RunTimings {
+    /// The solver's stages, summed over the steps.
+    pub stages: StageTimes,
+    /// Probe sampling (s).
+    pub probes: Real,
+    /// Snapshots and checkpoints (s).
+    pub output: Real,
+    /// Steps taken.
+    pub steps: u64,
+}
+
+impl RunTimings {
+    /// Adds `other`.
+    pub fn accumulate(&mut self, other: &RunTimings) {
+        self.stages.accumulate(&other.stages);
+        self.probes += other.probes;
+        self.output += other.output;
+        self.steps += other.steps;
+    }
+
+    /// `stage,seconds,share,ms_per_step` rows: every solver stage in step order, then
+    /// `probes`, `output` and `total`; `share` is the fraction of the total.
+    pub fn csv(&self) -> String {
+        let mut rows: Vec<(&str, Real)> = self.stages.stages().to_vec();
+        rows.push(("probes", self.probes));
+        rows.push(("output", self.output));
+        let total: Real = rows.iter().map(|r| r.1).sum();
+        rows.push(("total", total));
+        let mut s = String::from("stage,seconds,share,ms_per_step\n");
+        let per = |t: Real| 1e3 * t / (self.steps.max(1) as Real);
+        for (name, t) in rows {
+            let share = if total > 0.0 { t / total } else { 0.0 };
+            s.push_str(&format!("{name},{t:.6},{share:.4},{:.4}\n", per(t)));
+        }
+        s
+    }
 }
 
 /// A benchmark case of the paper.
@@ -369,6 +413,7 @@ pub fn combine_sweep(parts: Vec<(String, RunOutput)>) -> RunOutput {
         if let Some(e) = o.error {
             errors.push(format!("{suffix}: {e}"));
         }
+        out.timings.accumulate(&o.timings);
     }
     out.metrics.push(Metric::plain(
         "particles",
@@ -481,6 +526,7 @@ fn run_single(
         }
     };
     let clock = Instant::now();
+    let mut timings = RunTimings::default();
     let mut error = None;
     // The loop of `Simulation::run_until`, with output between steps.
     'run: for &stop in &stops {
@@ -489,15 +535,21 @@ fn run_single(
                 error = Some(e.to_string());
                 break 'run;
             }
+            let t0 = Instant::now();
             for p in probes.iter_mut() {
                 p.sample(&sim);
             }
+            let t1 = Instant::now();
             progress(sim.t, end);
             snapshots.after_step(&sim)?;
             let wall = wall_before + clock.elapsed().as_secs_f64();
             checkpoints.after_step(&sim, &probes, &snapshots, wall)?;
+            timings.probes += (t1 - t0).as_secs_f64();
+            timings.output += t1.elapsed().as_secs_f64();
         }
     }
+    timings.stages = sim.times;
+    timings.steps = sim.steps;
     let wall = wall_before + clock.elapsed().as_secs_f64();
     let tables: Vec<ProbeTable> = probes.into_iter().flat_map(|p| p.finish()).collect();
     let mut metrics = case.metrics(&params, end, &tables);
@@ -511,5 +563,6 @@ fn run_single(
         tables,
         metrics,
         error,
+        timings,
     })
 }

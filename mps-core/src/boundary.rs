@@ -50,22 +50,21 @@ pub fn extrapolate_dummy_pressure(
     let snapshot: &[Real] = pressure;
     // Targets read only non-targets, so one pass into scratch followed by a copy is exact.
     let target = |i: usize| wall_surface.is_dummy_like(kind[i], surface[i]);
+    let pairs = nb.pairs_within(re);
     scratch.par_iter_mut().enumerate().for_each(|(d, out)| {
         if !target(d) {
             *out = snapshot[d];
             return;
         }
         let (mut num, mut den) = (0.0, 0.0);
-        for k in nb.range(d) {
-            let f = nb.j[k] as usize;
-            let r = nb.dist(d, k);
-            if r < re && !target(f) {
+        pairs.for_each(d, |f, r_df, r| {
+            if !target(f) {
                 let w = Standard::w(r, re);
                 // r_d - r_f = -r_df
-                num += w * (snapshot[f] + rho * (gravity - accel[d]).dot(&(-nb.r_ij(d, k))));
+                num += w * (snapshot[f] + rho * (gravity - accel[d]).dot(&(-r_df)));
                 den += w;
             }
-        }
+        });
         *out = if den > 0.0 {
             (num / den).max(floor)
         } else {

@@ -124,16 +124,14 @@ fn centroid_sums(nb: &Neighbours, i: usize, re: Real) -> (Vec2, Real, usize) {
     let mut sum = Vec2::zeros();
     let mut sw = 0.0;
     let mut count = 0usize;
-    for k in nb.range(i) {
-        if let Some((rij, r)) = nb.within(i, k, re) {
-            if r < re && r > 0.0 {
-                let w = Standard::w(r, re);
-                sum += rij * w;
-                sw += w;
-                count += 1;
-            }
+    nb.pairs_within(re).for_each(i, |_, rij, r| {
+        if r > 0.0 {
+            let w = Standard::w(r, re);
+            sum += rij * w;
+            sw += w;
+            count += 1;
         }
-    }
+    });
     (sum, sw, count)
 }
 

@@ -13,6 +13,14 @@
 //! than recomputing them; the on-demand values are the same bits as the cached ones were
 //! (same subtraction, `sqrt` of the same `x^2 + y^2`).
 //!
+//! **Radius lists.** Most operators read only the pairs within their own radius (2.1 l0 of
+//! a 3.4 l0 list: 40% of its pairs), and testing `|r_ij| < re` pair by pair is a branch that
+//! the processor cannot predict. [`Neighbours::index_radius`] registers a radius; every
+//! update then also lists, per particle, the neighbours closer than it, in the order of the
+//! full list, so [`Neighbours::for_each_within`] visits exactly the pairs the filtered loop
+//! would, in the same order, with the same `r_ij` and `|r_ij|` bits: sums over them are
+//! bit-identical to the filtered ones (4 more bytes per pair of the full list and radius).
+//!
 //! Order is deterministic: for particle `i`, neighbours are listed cell by cell in a fixed
 //! 3 x 3 order and, inside a cell, by ascending index. Each `i`'s list depends on nothing but
 //! positions, so the result is the same whatever the number of threads.
@@ -38,6 +46,61 @@ pub struct Neighbours {
     pub rebuilds: usize,
     build_pos: Vec<Vec2>,
     grid: CellGrid,
+    /// Pairs within each registered radius ([`Neighbours::index_radius`]).
+    radius_lists: Vec<RadiusList>,
+}
+
+/// The pairs of every particle closer than `re` at the last refresh, in the order of the
+/// full list. Particle `i`'s neighbours are `j[offsets[i]..offsets[i] + len[i]]` (the full
+/// list's offsets: a particle has no more pairs within `re` than in the list).
+#[derive(Clone, Debug, Default)]
+struct RadiusList {
+    re: Real,
+    len: Vec<u32>,
+    j: Vec<u32>,
+}
+
+/// The pairs of one radius: an indexed [`RadiusList`] or the full list filtered pair by
+/// pair (same pairs, same order, same bits).
+#[derive(Clone, Copy)]
+pub struct PairsWithin<'a> {
+    nb: &'a Neighbours,
+    list: Option<&'a RadiusList>,
+    re: Real,
+}
+
+impl PairsWithin<'_> {
+    /// Calls `f(j, r_ij, |r_ij|)` for every neighbour `j` of `i` with `|r_ij| < re`, in the
+    /// order of the full list (`r_ij = r_j - r_i` at the last refresh).
+    #[inline(always)]
+    pub fn for_each(&self, i: usize, mut f: impl FnMut(usize, Vec2, Real)) {
+        let nb = self.nb;
+        let pi = nb.pos[i];
+        match self.list {
+            Some(l) => {
+                let s = nb.offsets[i] as usize;
+                for &j in &l.j[s..s + l.len[i] as usize] {
+                    let r = nb.pos[j as usize] - pi;
+                    f(j as usize, r, r.norm_squared().sqrt());
+                }
+            }
+            None => {
+                for k in nb.range(i) {
+                    if let Some((r, d)) = nb.within(i, k, self.re) {
+                        if d < self.re {
+                            f(nb.j[k] as usize, r, d);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// The radius (m).
+    #[inline]
+    pub fn radius(&self) -> Real {
+        self.re
+    }
 }
 
 #[derive(Clone, Debug, Default)]
@@ -183,6 +246,94 @@ impl Neighbours {
         }
     }
 
+    /// Registers `re` (m, at most `re_max`) as a radius whose pairs are listed at every
+    /// rebuild and refresh from now on (and lists them now if the list is built).
+    pub fn index_radius(&mut self, re: Real) {
+        assert!(
+            re <= self.re_max,
+            "radius {re} beyond the list's re_max {}",
+            self.re_max
+        );
+        if self.radius_lists.iter().any(|l| l.re == re) {
+            return;
+        }
+        self.radius_lists.push(RadiusList {
+            re,
+            ..Default::default()
+        });
+        // Largest first: each list is filtered from the next larger one (fewer pairs to
+        // test than the full list, same order).
+        self.radius_lists.sort_by(|a, b| b.re.total_cmp(&a.re));
+        if !self.is_empty() {
+            self.index_all();
+        }
+    }
+
+    /// The pairs within `re` (m): indexed if `re` was registered, else filtered.
+    #[inline]
+    pub fn pairs_within(&self, re: Real) -> PairsWithin<'_> {
+        PairsWithin {
+            nb: self,
+            list: self.radius_lists.iter().find(|l| l.re == re),
+            re,
+        }
+    }
+
+    /// Rebuilds every registered radius list at the current snapshot, largest radius first.
+    fn index_all(&mut self) {
+        let mut lists = std::mem::take(&mut self.radius_lists);
+        for k in 0..lists.len() {
+            let (larger, rest) = lists.split_at_mut(k);
+            self.index_into(larger.last(), &mut rest[0]);
+        }
+        self.radius_lists = lists;
+    }
+
+    /// Fills `l` from the pairs of `from` (a larger radius) or of the full list.
+    fn index_into(&self, from: Option<&RadiusList>, l: &mut RadiusList) {
+        let n = self.len();
+        l.len.resize(n, 0);
+        l.j.resize(self.j.len(), 0);
+        let jp = SharedMut(l.j.as_mut_ptr());
+        let re = l.re;
+        let source = PairsWithin {
+            nb: self,
+            list: from,
+            re: from.map_or(Real::INFINITY, |f| f.re),
+        };
+        l.len.par_iter_mut().enumerate().for_each(|(i, c)| {
+            let jp = jp;
+            let s = self.offsets[i] as usize;
+            let mut m = 0;
+            let mut keep = |j: usize| {
+                // SAFETY: s + m stays inside particle i's own range of the full list (m
+                // counts a subset of its pairs); `l.j` has the full list's length and no
+                // other task writes that range.
+                unsafe {
+                    *jp.0.add(s + m) = j as u32;
+                }
+                m += 1;
+            };
+            match from {
+                // The exact test of the filtered loops: `within` and `|r_ij| < re`.
+                None => {
+                    for k in self.range(i) {
+                        if self.within(i, k, re).is_some_and(|(_, d)| d < re) {
+                            keep(self.j[k] as usize);
+                        }
+                    }
+                }
+                // The same distance bits as `within` (`sqrt` of the squared norm).
+                Some(_) => source.for_each(i, |j, _, d| {
+                    if d < re {
+                        keep(j);
+                    }
+                }),
+            }
+            *c = m as u32;
+        });
+    }
+
     /// Positions of the last refresh or rebuild (m), the ones the pair geometry refers to.
     pub fn positions(&self) -> &[Vec2] {
         &self.pos
@@ -263,6 +414,7 @@ impl Neighbours {
             });
             debug_assert_eq!(k, offsets[i + 1] as usize);
         });
+        self.index_all();
     }
 
     /// Positions at the last full rebuild (m): the Verlet reference that decides the next
@@ -286,6 +438,7 @@ impl Neighbours {
         debug_assert_eq!(pos.len(), self.len());
         self.pos.clear();
         self.pos.extend_from_slice(pos);
+        self.index_all();
     }
 }
 
@@ -410,6 +563,49 @@ mod tests {
             before[k].0,
             "the y-stretch changes every pair vector"
         );
+    }
+
+    #[test]
+    fn indexed_radius_pairs_are_the_filtered_pairs_bit_for_bit() {
+        // The naive twin of a radius list is the filtered loop over the full list: same
+        // neighbours, same order, same r_ij and |r_ij| bits, through rebuilds and refreshes.
+        let mut pos = jittered(17, 13, 0.4, 9);
+        let mut nb = Neighbours::new(3.1, 0.3);
+        nb.update(&pos);
+        nb.index_radius(2.1);
+        nb.index_radius(3.1);
+        nb.index_radius(2.1);
+        assert_eq!(nb.radius_lists.len(), 2, "a radius is registered once");
+        let collect = |p: PairsWithin, i: usize| {
+            let mut v = Vec::new();
+            p.for_each(i, |j, r, d| {
+                v.push((j, r.x.to_bits(), r.y.to_bits(), d.to_bits()))
+            });
+            v
+        };
+        let mut s = 5u64;
+        for step in 0..12 {
+            for re in [2.1, 3.1] {
+                let indexed = nb.pairs_within(re);
+                assert!(indexed.list.is_some());
+                let filtered = PairsWithin {
+                    list: None,
+                    ..indexed
+                };
+                for i in 0..pos.len() {
+                    let a = collect(indexed, i);
+                    assert_eq!(a, collect(filtered, i), "step {step} re {re} particle {i}");
+                    assert!(a.iter().all(|&(_, _, _, d)| Real::from_bits(d) < re));
+                }
+            }
+            for p in pos.iter_mut() {
+                p.x += 0.05 * (lcg(&mut s) - 0.5);
+                p.y += 0.05 * (lcg(&mut s) - 0.5);
+            }
+            nb.update(&pos);
+        }
+        // An unregistered radius is filtered.
+        assert!(nb.pairs_within(1.5).list.is_none());
     }
 
     #[test]

@@ -58,14 +58,12 @@ pub fn number_density_with_into<W: crate::weight::WeightFn>(
     re: Real,
     out: &mut [Real],
 ) {
+    let pairs = nb.pairs_within(re);
     out.par_iter_mut().enumerate().for_each(|(i, n)| {
         let mut s = 0.0;
-        for k in nb.range(i) {
-            // Pairs beyond re weigh 0 (adding 0.0 leaves the sum's bits unchanged).
-            if let Some((_, r)) = nb.within(i, k, re) {
-                s += W::w(r, re);
-            }
-        }
+        // Pairs at |r_ij| >= re weigh 0 and are not visited (adding 0.0 to a sum that
+        // started at +0.0 would leave its bits unchanged).
+        pairs.for_each(i, |_, _, r| s += W::w(r, re));
         *n = s;
     });
 }
@@ -79,17 +77,16 @@ pub fn number_density_pair_into<W: crate::weight::WeightFn>(
     out: &mut [Real],
     out_w: &mut [Real],
 ) {
+    let pairs = nb.pairs_within(re);
     out.par_iter_mut()
         .zip(out_w.par_iter_mut())
         .enumerate()
         .for_each(|(i, (n, nw))| {
             let (mut s, mut sw) = (0.0, 0.0);
-            for k in nb.range(i) {
-                if let Some((_, r)) = nb.within(i, k, re) {
-                    s += Standard::w(r, re);
-                    sw += W::w(r, re);
-                }
-            }
+            pairs.for_each(i, |_, _, r| {
+                s += Standard::w(r, re);
+                sw += W::w(r, re);
+            });
             *n = s;
             *nw = sw;
         });
@@ -97,11 +94,11 @@ pub fn number_density_pair_into<W: crate::weight::WeightFn>(
 
 /// Number of neighbours of every particle within `re`.
 pub fn neighbour_count_into(nb: &Neighbours, re: Real, out: &mut [u32]) {
+    let pairs = nb.pairs_within(re);
     out.par_iter_mut().enumerate().for_each(|(i, c)| {
-        *c = nb
-            .range(i)
-            .filter(|&k| nb.within(i, k, re).is_some_and(|(_, r)| r < re))
-            .count() as u32;
+        let mut m = 0u32;
+        pairs.for_each(i, |_, _, _| m += 1);
+        *c = m;
     });
 }
 
@@ -114,14 +111,14 @@ pub fn min_pressure_into(
     re: Real,
     out: &mut [Real],
 ) {
+    let pairs = nb.pairs_within(re);
     out.par_iter_mut().enumerate().for_each(|(i, m)| {
         let mut v = pressure[i];
-        for k in nb.range(i) {
-            let j = nb.j[k] as usize;
-            if nb.within(i, k, re).is_some_and(|(_, r)| r < re) && kind[j] != ParticleKind::Dummy {
+        pairs.for_each(i, |j, _, _| {
+            if kind[j] != ParticleKind::Dummy {
                 v = v.min(pressure[j]);
             }
-        }
+        });
         *m = v;
     });
 }
@@ -157,15 +154,12 @@ pub fn pressure_gradient_ext_into(
     out: &mut [Vec2],
 ) {
     let c = D / n0;
+    let pairs = nb.pairs_within(re);
     out.par_iter_mut().enumerate().for_each(|(i, g)| {
         let mut s = Vec2::zeros();
         if kind[i] == ParticleKind::Fluid {
-            for k in nb.range(i) {
-                let j = nb.j[k] as usize;
-                let Some((rij, r)) = nb.within(i, k, re) else {
-                    continue;
-                };
-                if r < re && (with_dummies || kind[j] != ParticleKind::Dummy) {
+            pairs.for_each(i, |j, rij, r| {
+                if with_dummies || kind[j] != ParticleKind::Dummy {
                     let b = match form {
                         GradientForm::Standard => pressure[j] - p_hat[i],
                         GradientForm::Cmps => (pressure[i] + pressure[j]) - (p_hat[i] + p_hat[j]),
@@ -174,7 +168,7 @@ pub fn pressure_gradient_ext_into(
                     };
                     s += rij * (b * Standard::w(r, re) / (r * r));
                 }
-            }
+            });
         }
         *g = s * c;
     });
@@ -194,21 +188,18 @@ pub fn gradient_correction_into(
     with_dummies: bool,
     out: &mut [Matrix2<Real>],
 ) {
+    let pairs = nb.pairs_within(re);
     out.par_iter_mut().enumerate().for_each(|(i, m)| {
         *m = Matrix2::identity();
         if kind[i] != ParticleKind::Fluid {
             return;
         }
         let mut c = Matrix2::zeros();
-        for k in nb.range(i) {
-            let j = nb.j[k] as usize;
-            let Some((rij, r)) = nb.within(i, k, re) else {
-                continue;
-            };
-            if r < re && r > 0.0 && (with_dummies || kind[j] != ParticleKind::Dummy) {
+        pairs.for_each(i, |j, rij, r| {
+            if r > 0.0 && (with_dummies || kind[j] != ParticleKind::Dummy) {
                 c += rij * rij.transpose() * (Standard::w(r, re) / (r * r));
             }
-        }
+        });
         let c = c * (D / n0);
         if c.determinant() > 1e-3 {
             if let Some(inv) = c.try_inverse() {
@@ -387,26 +378,21 @@ pub fn viscous_term_into(
 ) {
     let c = 2.0 * D / (n0 * lambda);
     let known = !surface.dist.is_empty();
+    let pairs = nb.pairs_within(re);
     out.par_iter_mut().enumerate().for_each(|(i, a)| {
         let mut s = Vec2::zeros();
         if kind[i] == ParticleKind::Fluid {
             let di = nu + nu_t[i];
-            for k in nb.range(i) {
-                let Some((r_ij, r)) = nb.within(i, k, re) else {
-                    continue;
+            pairs.for_each(i, |j, r_ij, r| {
+                let dij = if kind[j] == ParticleKind::Fluid {
+                    harmonic_mean(di, nu + nu_t[j])
+                } else if known {
+                    di * wall.beta(r_ij, surface.normal[j], surface.dist[j], surface.l0)
+                } else {
+                    di
                 };
-                if r < re {
-                    let j = nb.j[k] as usize;
-                    let dij = if kind[j] == ParticleKind::Fluid {
-                        harmonic_mean(di, nu + nu_t[j])
-                    } else if known {
-                        di * wall.beta(r_ij, surface.normal[j], surface.dist[j], surface.l0)
-                    } else {
-                        di
-                    };
-                    s += (vel[j] - vel[i]) * (dij * Standard::w(r, re));
-                }
-            }
+                s += (vel[j] - vel[i]) * (dij * Standard::w(r, re));
+            });
         }
         *a = s * c;
     });
@@ -431,17 +417,14 @@ pub fn divergence_into(nb: &Neighbours, vel: &[Vec2], re: Real, n0: Real, out: &
 /// Higher-order (HS) divergence, normalised: `(d/s_f) sum (re/r^3) r_ij . u_ij`.
 pub fn hs_divergence_into(nb: &Neighbours, vel: &[Vec2], re: Real, s_f: Real, out: &mut [Real]) {
     let c = D / s_f;
+    let pairs = nb.pairs_within(re);
     out.par_iter_mut().enumerate().for_each(|(i, dv)| {
         let mut s = 0.0;
-        for k in nb.range(i) {
-            let Some((rij, r)) = nb.within(i, k, re) else {
-                continue;
-            };
-            if r < re && r > 0.0 {
-                let j = nb.j[k] as usize;
+        pairs.for_each(i, |j, rij, r| {
+            if r > 0.0 {
                 s += (vel[j] - vel[i]).dot(&rij) * re / (r * r * r);
             }
-        }
+        });
         *dv = s * c;
     });
 }

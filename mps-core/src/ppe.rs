@@ -402,12 +402,7 @@ impl PressureSolver {
         let nb = input.nb;
         let index_of = &self.index_of;
         let particle_of = &self.particle_of;
-        let coupled = |i: usize, k: usize| {
-            let j = nb.j[k] as usize;
-            nb.within(i, k, re_lap)
-                .is_some_and(|(_, d)| d < re_lap && d > 0.0)
-                && !ws.is_dummy_like(input.kind[j], input.surface[j])
-        };
+        let pairs = nb.pairs_within(re_lap);
         let m = &mut self.matrix;
         m.n = nu;
         m.row_ptr.clear();
@@ -417,11 +412,16 @@ impl PressureSolver {
             .zip(particle_of.par_iter())
             .with_min_len(512)
             .for_each(|(c, &ip)| {
-                let unknown = |k: usize| index_of[nb.j[k] as usize] != NONE;
-                *c = 1 + nb
-                    .range(ip as usize)
-                    .filter(|&k| coupled(ip as usize, k) && unknown(k))
-                    .count();
+                let mut m = 1;
+                pairs.for_each(ip as usize, |j, _, d| {
+                    if d > 0.0
+                        && !ws.is_dummy_like(input.kind[j], input.surface[j])
+                        && index_of[j] != NONE
+                    {
+                        m += 1;
+                    }
+                });
+                *c = m;
             });
         for k in 0..nu {
             m.row_ptr[k + 1] += m.row_ptr[k];
@@ -478,14 +478,10 @@ impl PressureSolver {
                 };
                 let mut len = 0;
                 let mut has_dirichlet = false;
-                for k in nb.range(i) {
-                    let Some((rij, d)) = nb.within(i, k, re_lap) else {
-                        continue;
-                    };
-                    if d >= re_lap || d <= 0.0 {
-                        continue;
+                pairs.for_each(i, |j, rij, d| {
+                    if d <= 0.0 {
+                        return;
                     }
-                    let j = nb.j[k] as usize;
                     let a = coef * radial(d, re_lap);
                     present += a;
                     near_surface |= input.kind[j] == ParticleKind::Fluid && input.surface[j];
@@ -493,7 +489,7 @@ impl PressureSolver {
                         if params.dummy_hydrostatic {
                             b += a * (input.gravity - input.accel[j]).dot(&rij);
                         }
-                        continue;
+                        return;
                     }
                     diag += a / rho;
                     let jj = index_of[j];
@@ -504,7 +500,7 @@ impl PressureSolver {
                         vals[len] = -a / rho;
                         len += 1;
                     }
-                }
+                });
                 if params.surface_virtual && near_surface && present < full_row {
                     diag += (full_row - present) / rho;
                     has_dirichlet = true;

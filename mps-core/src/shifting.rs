@@ -103,6 +103,7 @@ pub fn shift_into(
         } => (coefficient, max_fraction * l0),
     };
     let c = D / n0_g;
+    let pairs = nb.pairs_within(re_g.max(re_normal));
     out.par_iter_mut().enumerate().for_each(|(i, dr)| {
         *dr = Vec2::zeros();
         if kind[i] != ParticleKind::Fluid {
@@ -111,13 +112,12 @@ pub fn shift_into(
         let mut grad = Vec2::zeros();
         let mut wide = Vec2::zeros();
         let mut near = surface[i];
-        for k in nb.range(i) {
-            let r = nb.dist(i, k);
+        // Pairs beyond both radii add nothing: visit the pairs of the larger one.
+        pairs.for_each(i, |j, rij, r| {
             if r <= 0.0 {
-                continue;
+                return;
             }
-            let j = nb.j[k] as usize;
-            let e = nb.r_ij(i, k) / (r * r);
+            let e = rij / (r * r);
             if r < re_g {
                 grad += e * Standard::w(r, re_g);
                 near |= kind[j] != ParticleKind::Dummy && surface[j];
@@ -125,7 +125,7 @@ pub fn shift_into(
             if r < re_normal {
                 wide += e * Standard::w(r, re_normal);
             }
-        }
+        });
         let mut s = -a * l0 * l0 * c * grad;
         if near {
             let nn = wide.norm();

@@ -254,6 +254,14 @@ impl Simulation {
             params,
         };
         sim.check_state()?;
+        // Every operator radius is indexed (`crate::grid`, radius lists).
+        for re in [
+            sim.reference.number_density.re,
+            sim.reference.gradient.re,
+            sim.reference.laplacian.re,
+        ] {
+            sim.neighbours.index_radius(re);
+        }
         sim.neighbours.update(&sim.particles.pos);
         let re_n = sim.reference.number_density.re;
         number_density_into(&sim.neighbours, re_n, &mut sim.particles.n);

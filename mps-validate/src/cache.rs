@@ -103,6 +103,7 @@ pub fn load(d: &Path, key: Option<&str>) -> Option<RunOutput> {
         tables,
         metrics: rows.into_iter().map(|r| r.metric).collect(),
         error,
+        ..Default::default()
     })
 }
 

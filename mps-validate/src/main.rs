@@ -291,7 +291,15 @@ fn run_and_write(
         opts.closure.slug(),
         opts.variant.slug()
     ));
-    let mut outp = run_case_with(case, opts, control, |t, end| report::tick(&bar, t, end))
+    // The run executes inside a thread pool (RAYON_NUM_THREADS threads), so the solver's
+    // parallel loops start on a worker: called from outside a pool, every loop is injected
+    // into the global pool while the caller blocks (two context switches per loop, about
+    // 25 loops per step).
+    let pool = rayon::ThreadPoolBuilder::new()
+        .build()
+        .context("building the thread pool")?;
+    let mut outp = pool
+        .install(|| run_case_with(case, opts, control, |t, end| report::tick(&bar, t, end)))
         .with_context(|| format!("running {}", case.id()))?;
     bar.finish();
     if let Some(e) = &outp.error {
@@ -317,6 +325,7 @@ fn run_and_write(
             &probe_csv(t)?,
         )?;
     }
+    write_atomic(&out.join("timings.csv"), outp.timings.csv().as_bytes())?;
     Ok((rows, outp.error))
 }
 

@@ -167,14 +167,20 @@ impl Ic0 {
     /// substitution by columns of Lᵀ (i.e. rows of L, scattering).
     fn apply(&self, r: &[Real], z: &mut [Real]) {
         let n = self.diag.len();
+        assert!(
+            r.len() == n && z.len() == n,
+            "IC(0) apply: wrong vector length"
+        );
+        // SAFETY (both loops): the columns of L are `j < i < n` (`load_pattern` keeps only
+        // those) and those of Lᵀ are the row indices of L, `< n`; `z` has length n.
         for i in 0..n {
             let (s, e) = (self.ptr[i], self.ptr[i + 1]);
-            let acc = r[i] - sparse_dot(&self.col[s..e], &self.val[s..e], z);
+            let acc = r[i] - unsafe { sparse_dot(&self.col[s..e], &self.val[s..e], z) };
             z[i] = acc * self.inv_diag[i];
         }
         for i in (0..n).rev() {
             let (s, e) = (self.ut_ptr[i], self.ut_ptr[i + 1]);
-            let acc = z[i] - sparse_dot(&self.ut_col[s..e], &self.ut_val[s..e], z);
+            let acc = z[i] - unsafe { sparse_dot(&self.ut_col[s..e], &self.ut_val[s..e], z) };
             z[i] = acc * self.inv_diag[i];
         }
     }
@@ -263,6 +269,11 @@ impl Pcg {
         max_iters: usize,
     ) -> Result<CgOutcome, LinearSolveError> {
         let n = a.n;
+        if !a.columns_in_range() {
+            return Err(LinearSolveError::Malformed(
+                "a column index is not below the matrix size",
+            ));
+        }
         let precond = if want_ic0 && self.ic0.factor(a) {
             Precond::Ic0
         } else {
@@ -293,7 +304,8 @@ impl Pcg {
             self.p.copy_from_slice(&self.z);
             let mut rz = dot(&self.r, &self.z);
             while iterations < max_iters {
-                a.mul_vec_into(&self.p, &mut self.q);
+                // SAFETY: the columns were checked on entry.
+                unsafe { a.mul_vec_unchecked(&self.p, &mut self.q) };
                 let pq = dot(&self.p, &self.q);
                 if !pq.is_finite() || !rz.is_finite() {
                     return Err(LinearSolveError::NonFinite);
@@ -385,6 +397,27 @@ mod tests {
                 assert!(e < 1e-8, "{name} {kind:?}: rel diff {e:e}");
             }
         }
+    }
+
+    #[test]
+    fn linalg_cg_refuses_a_column_out_of_range() {
+        // The PCG products read x without bounds checks once the columns are proven < n:
+        // a matrix that breaks the invariant is an error, never an out-of-bounds read.
+        let (_, mut a) = test_matrices().remove(0);
+        // The last entry of row 0 is an off-diagonal (columns ascend from the diagonal 0):
+        // moving it past the end keeps the row sorted and the diagonal present.
+        let last = a.row_ptr[1] - 1;
+        assert!(a.col[last] > 0);
+        a.col[last] = a.n as u32;
+        let b = rhs(a.n, 5);
+        let mut x = vec![0.0; a.n];
+        let e = LinearSolver::new().solve(&a, &b, &mut x, &params(LinearSolverKind::Ic0Cg));
+        assert!(matches!(e, Err(LinearSolveError::Malformed(_))), "{e:?}");
+        let r = std::panic::catch_unwind(|| {
+            let mut y = vec![0.0; a.n];
+            a.mul_vec_into(&x, &mut y);
+        });
+        assert!(r.is_err(), "mul_vec_into checks the columns");
     }
 
     #[test]

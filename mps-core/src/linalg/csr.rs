@@ -24,20 +24,30 @@ pub struct CsrMatrix {
 /// tree: the fixed order keeps results bit-reproducible, and the four independent
 /// chains hide the latency of the multiply-adds (a PPE row has ~30 entries, so a single
 /// accumulator makes the sum latency-bound; measured in docs/performance.md).
+///
+/// `x` is read without bounds checks: the checks cost 12% of the instructions of a whole
+/// still-water step (the PCG products are half of it; docs/performance.md), and the callers
+/// prove the bound once per matrix instead of once per entry.
+///
+/// # Safety
+/// Every entry of `cols` is `< x.len()`.
 #[inline]
-pub(crate) fn sparse_dot(cols: &[u32], vals: &[Real], x: &[Real]) -> Real {
+pub(crate) unsafe fn sparse_dot(cols: &[u32], vals: &[Real], x: &[Real]) -> Real {
+    debug_assert!(cols.iter().all(|&c| (c as usize) < x.len()));
+    // SAFETY: the caller guarantees every column is in range.
+    let g = |c: u32| unsafe { *x.get_unchecked(c as usize) };
     let mut s = [0.0; 4];
     let cc = cols.chunks_exact(4);
     let cv = vals.chunks_exact(4);
     let (rc, rv) = (cc.remainder(), cv.remainder());
     for (c, v) in cc.zip(cv) {
-        s[0] += v[0] * x[c[0] as usize];
-        s[1] += v[1] * x[c[1] as usize];
-        s[2] += v[2] * x[c[2] as usize];
-        s[3] += v[3] * x[c[3] as usize];
+        s[0] += v[0] * g(c[0]);
+        s[1] += v[1] * g(c[1]);
+        s[2] += v[2] * g(c[2]);
+        s[3] += v[3] * g(c[3]);
     }
     for (&c, &v) in rc.iter().zip(rv) {
-        s[0] += v * x[c as usize];
+        s[0] += v * g(c);
     }
     (s[0] + s[1]) + (s[2] + s[3])
 }
@@ -118,16 +128,39 @@ impl CsrMatrix {
         true
     }
 
+    /// Whether every stored column index is `< n`: the bound the unchecked products rely on.
+    pub fn columns_in_range(&self) -> bool {
+        self.col.iter().all(|&c| (c as usize) < self.n)
+    }
+
     /// `y = A x`. Sequential, fixed summation order (bit-reproducible).
     ///
     /// # Panics
-    /// If `x` or `y` does not have length `n`.
+    /// If `x` or `y` does not have length `n`, or a column index is `>= n`.
     pub fn mul_vec_into(&self, x: &[Real], y: &mut [Real]) {
+        assert!(
+            self.columns_in_range(),
+            "mul_vec_into: column index out of range"
+        );
+        // SAFETY: the columns were just checked.
+        unsafe { self.mul_vec_unchecked(x, y) }
+    }
+
+    /// [`CsrMatrix::mul_vec_into`] without the column check, for callers that made it once
+    /// for many products (the PCG loop).
+    ///
+    /// # Panics
+    /// If `x` or `y` does not have length `n`.
+    ///
+    /// # Safety
+    /// [`CsrMatrix::columns_in_range`] holds.
+    pub(crate) unsafe fn mul_vec_unchecked(&self, x: &[Real], y: &mut [Real]) {
         assert_eq!(x.len(), self.n, "mul_vec_into: x has wrong length");
         assert_eq!(y.len(), self.n, "mul_vec_into: y has wrong length");
         for (i, yi) in y.iter_mut().enumerate() {
             let (s, e) = (self.row_ptr[i], self.row_ptr[i + 1]);
-            *yi = sparse_dot(&self.col[s..e], &self.val[s..e], x);
+            // SAFETY: columns < n = x.len() (the caller's contract and the assert above).
+            *yi = unsafe { sparse_dot(&self.col[s..e], &self.val[s..e], x) };
         }
     }
 

@@ -137,6 +137,9 @@ pub enum LinearSolveError {
     /// `b` or the matrix values contain NaN/inf (or the iteration produced one).
     #[error("non-finite value in the linear system")]
     NonFinite,
+    /// The matrix breaks a structural invariant of [`CsrMatrix`] (what is wrong).
+    #[error("malformed matrix: {0}")]
+    Malformed(&'static str),
 }
 
 /// Reusable solver: owns all scratch buffers so repeated solves of same-size
