@@ -50,6 +50,9 @@ pub struct Neighbours {
     radius_lists: Vec<RadiusList>,
 }
 
+/// Most radii [`Neighbours::index_radius`] indexes (the step uses two or three).
+const MAX_RADII: usize = 4;
+
 /// The pairs of every particle closer than `re` at the last refresh, in the order of the
 /// full list. Particle `i`'s neighbours are `j[offsets[i]..offsets[i] + len[i]]` (the full
 /// list's offsets: a particle has no more pairs within `re` than in the list).
@@ -257,6 +260,10 @@ impl Neighbours {
         if self.radius_lists.iter().any(|l| l.re == re) {
             return;
         }
+        assert!(
+            self.radius_lists.len() < MAX_RADII,
+            "at most {MAX_RADII} indexed radii"
+        );
         self.radius_lists.push(RadiusList {
             re,
             ..Default::default()
@@ -279,58 +286,57 @@ impl Neighbours {
         }
     }
 
-    /// Rebuilds every registered radius list at the current snapshot, largest radius first.
+    /// Rebuilds every registered radius list at the current snapshot, in one pass over the
+    /// full list. A pair is inside radius `re` exactly when `sqrt(|r_ij|^2) < re`, the test
+    /// of the filtered loops; `|r_ij|^2` below `re^2 (1 - 1e-12)` or above `re^2 (1 + 1e-12)`
+    /// decides it without the `sqrt` (the margins exceed the rounding of `re^2` and of the
+    /// `sqrt` by four orders of magnitude).
     fn index_all(&mut self) {
-        let mut lists = std::mem::take(&mut self.radius_lists);
-        for k in 0..lists.len() {
-            let (larger, rest) = lists.split_at_mut(k);
-            self.index_into(larger.last(), &mut rest[0]);
-        }
-        self.radius_lists = lists;
-    }
-
-    /// Fills `l` from the pairs of `from` (a larger radius) or of the full list.
-    fn index_into(&self, from: Option<&RadiusList>, l: &mut RadiusList) {
         let n = self.len();
-        l.len.resize(n, 0);
-        l.j.resize(self.j.len(), 0);
-        let jp = SharedMut(l.j.as_mut_ptr());
-        let re = l.re;
-        let source = PairsWithin {
-            nb: self,
-            list: from,
-            re: from.map_or(Real::INFINITY, |f| f.re),
-        };
-        l.len.par_iter_mut().enumerate().for_each(|(i, c)| {
-            let jp = jp;
-            let s = self.offsets[i] as usize;
-            let mut m = 0;
-            let mut keep = |j: usize| {
-                // SAFETY: s + m stays inside particle i's own range of the full list (m
-                // counts a subset of its pairs); `l.j` has the full list's length and no
-                // other task writes that range.
-                unsafe {
-                    *jp.0.add(s + m) = j as u32;
-                }
-                m += 1;
-            };
-            match from {
-                // The exact test of the filtered loops: `within` and `|r_ij| < re`.
-                None => {
-                    for k in self.range(i) {
-                        if self.within(i, k, re).is_some_and(|(_, d)| d < re) {
-                            keep(self.j[k] as usize);
-                        }
+        let nl = self.radius_lists.len();
+        if nl == 0 || n == 0 {
+            return;
+        }
+        let npairs = self.j.len();
+        let null = SharedMut(std::ptr::null_mut());
+        let mut out = [(null, null); MAX_RADII];
+        let mut bounds = [(0.0, 0.0, 0.0); MAX_RADII];
+        for (k, l) in self.radius_lists.iter_mut().enumerate() {
+            l.len.resize(n, 0);
+            l.j.resize(npairs, 0);
+            out[k] = (SharedMut(l.j.as_mut_ptr()), SharedMut(l.len.as_mut_ptr()));
+            let re2 = l.re * l.re;
+            bounds[k] = (l.re, re2 * (1.0 - 1e-12), re2 * (1.0 + 1e-12));
+        }
+        let (out, bounds) = (&out[..nl], &bounds[..nl]);
+        let (pos, jn) = (&self.pos, &self.j);
+        let offsets = &self.offsets;
+        (0..n).into_par_iter().for_each(|i| {
+            let pi = pos[i];
+            let s = offsets[i] as usize;
+            let mut m = [0usize; MAX_RADII];
+            for &j in &jn[s..offsets[i + 1] as usize] {
+                let d2 = (pos[j as usize] - pi).norm_squared();
+                // Radii are sorted largest first: outside one, outside the rest.
+                for (k, &(re, lo, hi)) in bounds.iter().enumerate() {
+                    if !(d2 < lo || (d2 <= hi && d2.sqrt() < re)) {
+                        break;
                     }
-                }
-                // The same distance bits as `within` (`sqrt` of the squared norm).
-                Some(_) => source.for_each(i, |j, _, d| {
-                    if d < re {
-                        keep(j);
+                    // SAFETY: s + m[k] stays inside particle i's own range of the full list
+                    // (m[k] counts a subset of its pairs); every list has the full list's
+                    // length, and no other task writes that range or entry i of `len`.
+                    unsafe {
+                        *out[k].0 .0.add(s + m[k]) = j;
                     }
-                }),
+                    m[k] += 1;
+                }
             }
-            *c = m as u32;
+            for (k, o) in out.iter().enumerate() {
+                // SAFETY: entry i of list k's `len` (length n) is written by this task only.
+                unsafe {
+                    *o.1 .0.add(i) = m[k] as u32;
+                }
+            }
         });
     }
 

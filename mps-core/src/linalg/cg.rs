@@ -132,13 +132,18 @@ impl Ic0 {
     /// pattern only; entries outside row i's pattern read 0 (the zero-fill drop).
     fn try_factor(&mut self, alpha: Real) -> bool {
         let n = self.diag.len();
+        assert_eq!(self.work.len(), n, "IC(0): scatter row of the wrong length");
         for i in 0..n {
             let (s, e) = (self.ptr[i], self.ptr[i + 1]);
             for idx in s..e {
                 let k = self.col[idx] as usize;
                 let mut acc = self.val[idx];
-                for m_idx in self.ptr[k]..self.ptr[k + 1] {
-                    acc -= self.work[self.col[m_idx] as usize] * self.val[m_idx];
+                let (ks, ke) = (self.ptr[k], self.ptr[k + 1]);
+                for (&c, &v) in self.col[ks..ke].iter().zip(&self.val[ks..ke]) {
+                    // SAFETY: the columns of L are `< n` (`load_pattern` keeps `j < i < n`)
+                    // and `work` has length n (asserted above). Unchecked, a still-water run
+                    // takes 3.6% fewer instructions in all (docs/performance.md).
+                    acc -= unsafe { *self.work.get_unchecked(c as usize) } * v;
                 }
                 let lik = acc * self.inv_diag[k];
                 self.val[idx] = lik;
@@ -325,8 +330,8 @@ impl Pcg {
                 let rz_new = dot(&self.r, &self.z);
                 let beta = rz_new / rz;
                 rz = rz_new;
-                for i in 0..n {
-                    self.p[i] = self.z[i] + beta * self.p[i];
+                for (p, &z) in self.p.iter_mut().zip(&self.z) {
+                    *p = z + beta * *p;
                 }
             }
             self.true_residual(a, b, x);
