@@ -11,6 +11,11 @@
 //! (400 panels; 0.80522 with 100, the count used here, checked against 200), MPS R/h = 0.7583 / 0.7894 / 0.8014 at
 //! resolution 1 / 2 / 4 (-5.8 / -2.0 / -0.5%, observed order 1.4). A hump of H/h = 0.60 gives
 //! 0.62648 against -0.9 / +1.2 / +0.6%.
+//!
+//! Tiers: the default tier runs each potential-flow reference against its filed value and the
+//! MPS at resolution 1 against it (a few seconds each); the convergence tests, which add
+//! resolution 2 (30-110 s each on one core), are the verification tier
+//! (`cargo test --workspace --release -- --ignored`, run by `scripts/nightly.sh`).
 
 use mps_cases::casefile;
 use mps_cases::{run_case, RunOptions};
@@ -91,6 +96,35 @@ fn potential_flow_runup(panels: &str) -> f64 {
     result_value(&bem(&args), "  R = ")
 }
 
+/// The shipped verification file's H/h = 0.75 member (H = 0.375 m, at rest, to 1.2 s).
+fn hump_case() -> casefile::CaseFile {
+    let path = casefile::shipped_dir().join("verification/hump-rest.toml");
+    casefile::load(&path)
+        .and_then(|f| f.member("H/h=0.75"))
+        .expect("hump case")
+}
+
+/// Default tier: the hump at resolution 1 only (about 5 s on one core) against the
+/// potential-flow run-up, with the bound of the convergence test below: within 8% (measured
+/// -5.8%, plus the 2% by which single run-ups move under solver changes that leave the
+/// physics alone, docs/still-water.md). The reference is the solver at 100 panels (0.4 s),
+/// which must agree with the filed 200-panel value to 1e-3 h (measured 1e-5 h; 1e-3 h is 64x
+/// below the 8% bound, so the reference's error cannot decide the test).
+#[test]
+fn hump_from_rest_at_resolution_1_is_within_8_percent_of_potential_flow() {
+    let r_bem = potential_flow_runup("100");
+    let csv = include_str!("../../reference-data/potential_flow_hump_rest/runup.csv");
+    let filed = filed(csv, 0, "0.75", 3);
+    assert!(
+        (r_bem / DEPTH - filed).abs() < 1e-3,
+        "{} vs {filed}",
+        r_bem / DEPTH
+    );
+    let e1 = mps_runup(&hump_case(), 1.0) / r_bem - 1.0;
+    eprintln!("MPS vs potential flow: resolution 1 {e1:+.4}");
+    assert!(e1.abs() < 0.08, "resolution 1: {e1:+.4}");
+}
+
 /// Resolution 1 and 2 (about 5 s and 30 s on one core). Both lie below the potential-flow
 /// value and resolution 2 is closer: -5.8% and -2.0% measured. The bounds: resolution 1 within
 /// 8% (its error plus the 2% by which single run-ups move under solver changes that leave
@@ -98,6 +132,7 @@ fn potential_flow_runup(panels: &str) -> f64 {
 /// half of resolution 1's), and the error must shrink with refinement. A code that converged
 /// to a different answer, or not at all, fails one of the three.
 #[test]
+#[ignore = "verification"]
 fn hump_from_rest_converges_to_potential_flow() {
     // The reference's own convergence: 100 and 200 panels agree to 1e-5 h (measured); 1e-3 h
     // is 50x below the resolution-2 bound, so the reference's error cannot decide the test.
@@ -116,11 +151,7 @@ fn hump_from_rest_converges_to_potential_flow() {
         "{} vs {filed}",
         r_bem_fine / DEPTH
     );
-    // The shipped verification file's H/h = 0.75 member (H = 0.375 m, at rest, to 1.2 s).
-    let path = casefile::shipped_dir().join("verification/hump-rest.toml");
-    let case = casefile::load(&path)
-        .and_then(|f| f.member("H/h=0.75"))
-        .expect("hump case");
+    let case = hump_case();
     let e1 = mps_runup(&case, 1.0) / r_bem - 1.0;
     let e2 = mps_runup(&case, 2.0) / r_bem - 1.0;
     eprintln!("MPS vs potential flow: resolution 1 {e1:+.4}, resolution 2 {e2:+.4}");
@@ -180,14 +211,9 @@ fn exact_solitary_wave_travels_unchanged_in_potential_flow() {
     );
 }
 
-/// The exact solitary wave of H/h = 0.40 on the wall (`solitary-wall-exact`, member
-/// `H/h=0.40`): the MPS started from it must converge to the potential-flow run-up of the
-/// same IVP. Measured 2026-12-19 (closure none): potential flow R/h = 0.91070 (400 panels;
-/// 0.91082 with 200, used here), MPS -4.5% at resolution 1 and -1.9% at resolution 2 (about
-/// 4 s and 35 s on one core). Bounds as for the hump: resolution 1 within 8%, resolution 2
-/// within 4%, and the error must shrink.
-#[test]
-fn exact_solitary_wave_on_the_wall_converges_to_potential_flow() {
+/// The potential-flow run-up R (m) of the exact H/h = 0.40 wave on the wall (200 panels,
+/// about 3 s), checked against the filed reference, and the MPS case of the same IVP.
+fn exact_wall_reference_and_case() -> (f64, casefile::CaseFile) {
     let computed = result_value(
         &bem(&[
             "--ivp", "exact", "--eps", "0.40", "--m", "200", "--smooth", "2", "--regrid", "5",
@@ -200,10 +226,33 @@ fn exact_solitary_wave_on_the_wall_converges_to_potential_flow() {
     let filed = filed(csv, 0, "0.40", 3);
     // The shipped reference is what the solver computes (to its quoted uncertainty, 1e-3).
     assert!((filed - computed).abs() < 1e-3, "{filed} vs {computed}");
-    let r_bem = computed * DEPTH;
     let case = mps_cases::solitary_wall_exact()
         .member("H/h=0.40")
         .expect("member");
+    (computed * DEPTH, case)
+}
+
+/// Default tier: the exact H/h = 0.40 wave on the wall at resolution 1 only (about 4 s on one
+/// core): within 8% of the potential-flow run-up (measured -4.5%; the bound of the
+/// convergence test below, which adds resolution 2).
+#[test]
+fn exact_solitary_wave_on_the_wall_at_resolution_1_is_within_8_percent_of_potential_flow() {
+    let (r_bem, case) = exact_wall_reference_and_case();
+    let e1 = mps_runup(&case, 1.0) / r_bem - 1.0;
+    eprintln!("exact wave, MPS vs potential flow: resolution 1 {e1:+.4}");
+    assert!(e1.abs() < 0.08, "resolution 1: {e1:+.4}");
+}
+
+/// The exact solitary wave of H/h = 0.40 on the wall (`solitary-wall-exact`, member
+/// `H/h=0.40`): the MPS started from it must converge to the potential-flow run-up of the
+/// same IVP. Measured 2026-12-19 (closure none): potential flow R/h = 0.91070 (400 panels;
+/// 0.91082 with 200, used here), MPS -4.5% at resolution 1 and -1.9% at resolution 2 (about
+/// 4 s and 35 s on one core). Bounds as for the hump: resolution 1 within 8%, resolution 2
+/// within 4%, and the error must shrink.
+#[test]
+#[ignore = "verification"]
+fn exact_solitary_wave_on_the_wall_converges_to_potential_flow() {
+    let (r_bem, case) = exact_wall_reference_and_case();
     let (e1, e2) = mps_errors(&case, r_bem, "exact wave");
     assert!(e1.abs() < 0.08, "resolution 1: {e1:+.4}");
     assert!(e2.abs() < 0.04, "resolution 2: {e2:+.4}");
@@ -254,6 +303,35 @@ fn slope_solver_at_90_degrees_reproduces_the_wall_solver() {
     );
 }
 
+/// The potential-flow run-up R (m) of the exact H/h = 0.40 wave on the 45-degree slope, h =
+/// 0.5 m (100 panels, about 5 s), checked against the filed reference, and the MPS case.
+fn exact_slope_reference_and_case() -> (f64, casefile::CaseFile) {
+    let computed = bem_slope_r_over_h(&[
+        "--depth", "0.5", "--m", "100", "--smooth", "5", "--print", "100",
+    ]);
+    let csv = include_str!("../../reference-data/potential_flow_solitary_slope/runup.csv");
+    // the R_over_h_100_panels column of the h = 0.50 row
+    let filed = filed(csv, 1, "0.50", 3);
+    // The shipped reference is what the solver computes (to its quoted uncertainty, 5e-4).
+    assert!((filed - computed).abs() < 5e-4, "{filed} vs {computed}");
+    let case = mps_cases::solitary_slope_exact()
+        .member("h=0.50")
+        .expect("member");
+    (computed * DEPTH, case)
+}
+
+/// Default tier: the exact wave on the slope at resolution 1 only (about 17 s on one core):
+/// within 20% of the potential-flow run-up (measured -12.3%, and -14.3% for the same run
+/// landing on four more probe times: the bound of the convergence test below, which adds
+/// resolution 2).
+#[test]
+fn exact_solitary_wave_on_the_slope_at_resolution_1_is_within_20_percent_of_potential_flow() {
+    let (r_bem, case) = exact_slope_reference_and_case();
+    let e1 = mps_runup(&case, 1.0) / r_bem - 1.0;
+    eprintln!("exact wave on the slope, MPS vs potential flow: resolution 1 {e1:+.4}");
+    assert!(e1.abs() < 0.20, "resolution 1: {e1:+.4}");
+}
+
 /// The exact solitary wave on the 45-degree slope (`solitary-slope-exact`, member h = 0.50,
 /// H/h = 0.40): the filed potential-flow reference is what the slope solver computes, and the
 /// MPS started from the same wave converges to it. Measured 2026-12-20 (closure none):
@@ -265,19 +343,9 @@ fn slope_solver_at_90_degrees_reproduces_the_wall_solver() {
 /// on four more probe times gave -14.3% / -7.7%): bounds 20% at resolution 1, 11% at
 /// resolution 2, and the error must shrink by at least a third.
 #[test]
+#[ignore = "verification"]
 fn exact_solitary_wave_on_the_slope_converges_to_potential_flow() {
-    let computed = bem_slope_r_over_h(&[
-        "--depth", "0.5", "--m", "100", "--smooth", "5", "--print", "100",
-    ]);
-    let csv = include_str!("../../reference-data/potential_flow_solitary_slope/runup.csv");
-    // the R_over_h_100_panels column of the h = 0.50 row
-    let filed = filed(csv, 1, "0.50", 3);
-    // The shipped reference is what the solver computes (to its quoted uncertainty, 5e-4).
-    assert!((filed - computed).abs() < 5e-4, "{filed} vs {computed}");
-    let r_bem = computed * DEPTH;
-    let case = mps_cases::solitary_slope_exact()
-        .member("h=0.50")
-        .expect("member");
+    let (r_bem, case) = exact_slope_reference_and_case();
     let (e1, e2) = mps_errors(&case, r_bem, "exact wave on the slope");
     assert!(e1.abs() < 0.20, "resolution 1: {e1:+.4}");
     assert!(e2.abs() < 0.11, "resolution 2: {e2:+.4}");
