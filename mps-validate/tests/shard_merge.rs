@@ -3,13 +3,17 @@
 //! section, and every figure, byte for byte); merge refuses incomplete or overlapping shard
 //! sets; `report --check` fails when a tolerance is tightened below the measured value.
 //!
-//! The smoke profile (resolution 0.5, 0.05 s) keeps this under a minute on 2 cores. The
-//! rounded smoke metrics are also an insta snapshot.
+//! The smoke profile (resolution 0.5, 0.05 s) is computed once, by the unsharded report
+//! (about 45 s on 2 cores): the shards start from its stored runs and must reuse every one of
+//! them (the same run ids under the same executable), so what they test is the sharding
+//! itself: the assignment, the manifests, merge's checks and the merged rendering. That a
+//! run computed again gives the same bits is `mps-cases/tests/determinism.rs` and the
+//! restart tests. The rounded smoke metrics are also an insta snapshot.
 
-use mps_validate::report::{self, ExecOptions, Profile, ReportSpec, RUN_TIME_HEADING};
+use mps_validate::report::{self, RUN_TIME_HEADING};
 use mps_validate::shard::Shard;
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Command, Stdio};
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("mps-validate-{name}-{}", std::process::id()));
@@ -55,6 +59,20 @@ fn figures(dir: &Path) -> Vec<(String, Vec<u8>)> {
         .collect();
     v.sort();
     v
+}
+
+/// Copies the directory `from` (files and subdirectories) to `to`.
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap_or_else(|e| panic!("{}: {e}", to.display()));
+    for e in std::fs::read_dir(from).unwrap_or_else(|e| panic!("{}: {e}", from.display())) {
+        let p = e.unwrap().path();
+        let q = to.join(p.file_name().unwrap());
+        if p.is_dir() {
+            copy_dir(&p, &q);
+        } else {
+            std::fs::copy(&p, &q).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        }
+    }
 }
 
 fn bin() -> Command {
@@ -108,7 +126,8 @@ fn three_shards_merged_equal_one_unsharded_run() {
     insta::assert_snapshot!("smoke_report_metrics", rounded);
 
     // `report --check` against a tolerance tightened below the measured value fails and
-    // names the metric; the same entry loosened above it passes (runs are reused).
+    // names the metric; the same entry loosened above it passes (runs are reused). The
+    // passing one runs below, beside the shards.
     let rows = mps_validate::output::read_metrics_csv(&full.join("metrics.csv")).unwrap();
     let worst = rows
         .iter()
@@ -116,30 +135,70 @@ fn three_shards_merged_equal_one_unsharded_run() {
         .map(|r| r.metric.value)
         .fold(0.0, f64::max);
     assert!(worst > 0.0, "a still tank at rest still has pressure noise");
-    let tol = |bound: f64| {
-        format!(
-            "[[tolerance]]\ncase = \"still-water\"\nmetric = \"bed_pressure_std_rel\"\nbound = {bound}\nkind = \"max\"\nwhy = \"test\"\n"
-        )
-    };
-    for (factor, pass) in [(0.5, false), (2.0, true)] {
+    let tol = |factor: f64| {
         let f = full.join(format!("tol{factor}.toml"));
-        std::fs::write(&f, tol(worst * factor)).unwrap();
-        let o = bin()
-            .args(["report", "--profile", "smoke", "--check", "--out"])
+        std::fs::write(
+            &f,
+            format!(
+                "[[tolerance]]\ncase = \"still-water\"\nmetric = \"bed_pressure_std_rel\"\nbound = {}\nkind = \"max\"\nwhy = \"test\"\n",
+                worst * factor
+            ),
+        )
+        .unwrap();
+        f
+    };
+    let check = |factor: f64| {
+        let mut c = bin();
+        c.args(["report", "--profile", "smoke", "--check", "--out"])
             .arg(&full)
             .arg("--tolerances")
-            .arg(&f)
-            .output()
-            .expect("run mps-validate");
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.success(), pass, "factor {factor}: {err}");
-        if !pass {
-            assert!(
-                err.contains("FAIL") && err.contains("bed_pressure_std_rel"),
-                "{err}"
+            .arg(tol(factor));
+        c
+    };
+    let o = check(0.5).output().expect("run mps-validate");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "factor 0.5: {err}");
+    assert!(
+        err.contains("FAIL") && err.contains("bed_pressure_std_rel"),
+        "{err}"
+    );
+
+    // Three shards through the CLI, each in a directory seeded with the unsharded report's
+    // stored runs of that shard (its manifest lists every run's id and directory), run at
+    // once, beside the passing `report --check` (they share no directory), then merge.
+    let whole = mps_validate::shard::Manifest::read(&full).expect("unsharded manifest");
+    let dirs: Vec<PathBuf> = (1..=3).map(|k| tmp(&format!("shard{k}"))).collect();
+    let mut children = Vec::new();
+    for (k, d) in (1..=3).zip(&dirs) {
+        let shard = Shard { k, n: 3 };
+        for r in whole.runs.iter().filter(|r| shard.owns(&r.id)) {
+            copy_dir(
+                &full.join("runs").join(&r.dir),
+                &d.join("runs").join(&r.dir),
             );
         }
+        let child = bin()
+            .args([
+                "report",
+                "--profile",
+                "smoke",
+                "--shard",
+                &shard.to_string(),
+            ])
+            .arg("--out")
+            .arg(d)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("run mps-validate");
+        children.push(child);
     }
+    let pass = check(2.0).output().expect("run mps-validate");
+    assert!(
+        pass.status.success(),
+        "factor 2: {}",
+        String::from_utf8_lossy(&pass.stderr)
+    );
     // Those re-runs reused every run: index.md still gives the cold report's wall time (a
     // cache hit's seconds would understate what the report costs), and says it re-rendered.
     let md = read(&full.join("index.md"));
@@ -149,25 +208,28 @@ fn three_shards_merged_equal_one_unsharded_run() {
         "{}",
         &md[md.find("Report wall time").unwrap_or(0)..]
     );
-
-    // Three shards in-process, then merge.
-    let spec = ReportSpec::new(Profile::Smoke, None, None).unwrap();
-    let dirs: Vec<PathBuf> = (1..=3).map(|k| tmp(&format!("shard{k}"))).collect();
     let mut total = 0;
-    for (k, d) in (1..=3).zip(&dirs) {
-        let exec = ExecOptions {
-            shard: Shard { k, n: 3 },
-            ..ExecOptions::default()
-        };
-        report::report(d, &spec, &exec).expect("shard");
+    for ((k, d), child) in (1..=3).zip(&dirs).zip(children) {
+        let o = child.wait_with_output().expect("shard finishes");
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let m = mps_validate::shard::Manifest::read(d).expect("manifest");
         assert!(!m.runs.is_empty(), "shard {k} has runs");
         assert!(!d.join("index.md").exists(), "a shard does not render");
+        assert_eq!(m.matrix, whole.matrix, "shard {k} sees the whole matrix");
         total += m.runs.len();
-        assert_eq!(total <= m.matrix.len(), true);
+        // Every run of the shard is the unsharded report's run (same id and key), so it was
+        // reused: its stored metrics, wall time included, are byte for byte the seeded ones.
+        for r in &m.runs {
+            assert!(Shard { k, n: 3 }.owns(&r.id), "shard {k} ran {}", r.dir);
+            assert_eq!(
+                read(&d.join("runs").join(&r.dir).join("metrics.csv")),
+                read(&full.join("runs").join(&r.dir).join("metrics.csv")),
+                "shard {k} computed {} again",
+                r.dir
+            );
+        }
     }
-    let units = report::units(&spec).unwrap();
-    assert_eq!(total, units.len(), "the shards partition the matrix");
+    assert_eq!(total, whole.runs.len(), "the shards partition the matrix");
 
     // Merge refuses a missing shard, a shard given twice and a directory without manifest.
     let bad = tmp("merge-bad");
