@@ -28,4 +28,9 @@ cp "$work"/*.svg "$out"/ 2>/dev/null || true
 ln -sfn "$day" reports/nightly/latest
 echo "nightly report kept in $out"
 
-"$bin" check --metrics "$out/metrics.csv"
+status=0
+"$bin" check --metrics "$out/metrics.csv" || status=1
+
+# The verification tier: only the ignored tests, every one of them.
+cargo test --workspace --release -- --ignored || status=1
+exit $status
