@@ -126,8 +126,7 @@ fn three_shards_merged_equal_one_unsharded_run() {
     insta::assert_snapshot!("smoke_report_metrics", rounded);
 
     // `report --check` against a tolerance tightened below the measured value fails and
-    // names the metric; the same entry loosened above it passes (runs are reused). The
-    // passing one runs below, beside the shards.
+    // names the metric; the same entry loosened above it passes (runs are reused).
     let rows = mps_validate::output::read_metrics_csv(&full.join("metrics.csv")).unwrap();
     let worst = rows
         .iter()
@@ -135,8 +134,10 @@ fn three_shards_merged_equal_one_unsharded_run() {
         .map(|r| r.metric.value)
         .fold(0.0, f64::max);
     assert!(worst > 0.0, "a still tank at rest still has pressure noise");
+    let tols = tmp("tolerances");
+    std::fs::create_dir_all(&tols).unwrap();
     let tol = |factor: f64| {
-        let f = full.join(format!("tol{factor}.toml"));
+        let f = tols.join(format!("tol{factor}.toml"));
         std::fs::write(
             &f,
             format!(
@@ -147,26 +148,36 @@ fn three_shards_merged_equal_one_unsharded_run() {
         .unwrap();
         f
     };
-    let check = |factor: f64| {
-        let mut c = bin();
-        c.args(["report", "--profile", "smoke", "--check", "--out"])
+    let spawn = |c: &mut Command| {
+        c.stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("run mps-validate")
+    };
+    // Everything below runs at once (no two processes share a directory): the failing check
+    // on the report and three shards through the CLI, each in a directory seeded with the
+    // unsharded report's stored runs of that shard (its manifest lists every run's id and
+    // directory); merge starts when the shards are done. The passing verdict comes from
+    // `mps-validate check` on the report's metrics.csv (the verdict code of `report --check`
+    // without a second re-render, which costs as much as a shard).
+    let whole = mps_validate::shard::Manifest::read(&full).expect("unsharded manifest");
+    let fail = spawn(
+        bin()
+            .args(["report", "--profile", "smoke", "--check", "--out"])
             .arg(&full)
             .arg("--tolerances")
-            .arg(tol(factor));
-        c
-    };
-    let o = check(0.5).output().expect("run mps-validate");
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success(), "factor 0.5: {err}");
-    assert!(
-        err.contains("FAIL") && err.contains("bed_pressure_std_rel"),
-        "{err}"
+            .arg(tol(0.5)),
     );
-
-    // Three shards through the CLI, each in a directory seeded with the unsharded report's
-    // stored runs of that shard (its manifest lists every run's id and directory), run at
-    // once, beside the passing `report --check` (they share no directory), then merge.
-    let whole = mps_validate::shard::Manifest::read(&full).expect("unsharded manifest");
+    let o = bin()
+        .arg("check")
+        .arg("--metrics")
+        .arg(full.join("metrics.csv"))
+        .arg("--tolerances")
+        .arg(tol(2.0))
+        .output()
+        .expect("run mps-validate");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "factor 2: {err}");
     let dirs: Vec<PathBuf> = (1..=3).map(|k| tmp(&format!("shard{k}"))).collect();
     let mut children = Vec::new();
     for (k, d) in (1..=3).zip(&dirs) {
@@ -177,37 +188,14 @@ fn three_shards_merged_equal_one_unsharded_run() {
                 &d.join("runs").join(&r.dir),
             );
         }
-        let child = bin()
-            .args([
-                "report",
-                "--profile",
-                "smoke",
-                "--shard",
-                &shard.to_string(),
-            ])
-            .arg("--out")
-            .arg(d)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("run mps-validate");
-        children.push(child);
+        children.push(spawn(
+            bin()
+                .args(["report", "--profile", "smoke", "--shard"])
+                .arg(shard.to_string())
+                .arg("--out")
+                .arg(d),
+        ));
     }
-    let pass = check(2.0).output().expect("run mps-validate");
-    assert!(
-        pass.status.success(),
-        "factor 2: {}",
-        String::from_utf8_lossy(&pass.stderr)
-    );
-    // Those re-runs reused every run: index.md still gives the cold report's wall time (a
-    // cache hit's seconds would understate what the report costs), and says it re-rendered.
-    let md = read(&full.join("index.md"));
-    assert!(
-        md.contains(&format!("Report wall time: {:.1} s", cold.elapsed_s))
-            && md.contains("This re-render computed 0 of"),
-        "{}",
-        &md[md.find("Report wall time").unwrap_or(0)..]
-    );
     let mut total = 0;
     for ((k, d), child) in (1..=3).zip(&dirs).zip(children) {
         let o = child.wait_with_output().expect("shard finishes");
@@ -254,6 +242,23 @@ fn three_shards_merged_equal_one_unsharded_run() {
 
     let merged = tmp("merged");
     report::merge(&dirs, &merged).expect("merge");
+
+    let o = fail.wait_with_output().expect("check finishes");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "factor 0.5: {err}");
+    assert!(
+        err.contains("FAIL") && err.contains("bed_pressure_std_rel"),
+        "{err}"
+    );
+    // That re-run reused every run: index.md still gives the cold report's wall time (a
+    // cache hit's seconds would understate what the report costs), and says it re-rendered.
+    let md = read(&full.join("index.md"));
+    assert!(
+        md.contains(&format!("Report wall time: {:.1} s", cold.elapsed_s))
+            && md.contains("This re-render computed 0 of"),
+        "{}",
+        &md[md.find("Report wall time").unwrap_or(0)..]
+    );
     assert_eq!(
         metrics_without_timing(&merged),
         metrics_without_timing(&full)
@@ -279,7 +284,7 @@ fn three_shards_merged_equal_one_unsharded_run() {
     }
     assert!(read(&merged.join("index.md")).contains("Merged from 3 shards"));
 
-    for d in dirs.iter().chain([&full, &merged, &bad]) {
+    for d in dirs.iter().chain([&full, &tols, &merged, &bad]) {
         let _ = std::fs::remove_dir_all(d);
     }
 }
