@@ -47,15 +47,27 @@ case "$repeat" in ''|*[!0-9]*|0) echo "bench-compare: --repeat expects a positiv
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 out=${out:-$root/reports/performance/bench-compare.csv}
-hash=$(git rev-parse --verify "${baseline}^{commit}") || {
+hash=$(git rev-parse --verify --quiet "${baseline}^{commit}") || {
     echo "bench-compare: '$baseline' is not a commit" >&2
     exit 2
 }
 short=${hash:0:10}
 scratch=${TMPDIR:-/tmp}/mps-bench-$short
-work=$(mktemp -d "${TMPDIR:-/tmp}/mps-bench-runs.XXXXXX")
 
-# Case table: name -> arguments of `mps-validate run` (without --out) and the end time.
+IFS=, read -r -a case_list <<<"$cases"
+for c in "${case_list[@]}"; do
+    case "$c" in
+        still-water|dambreak|solitary-wall|landslide) ;;
+        *)
+            echo "bench-compare: unknown case '$c' (still-water, dambreak, solitary-wall, landslide)" >&2
+            exit 2
+            ;;
+    esac
+done
+
+work=$(mktemp -d "${TMPDIR:-/tmp}/mps-bench-runs.XXXXXX")
+# Case table: name -> arguments of `mps-validate run` (without --out); the last one is the
+# end time.
 sw_member=$work/solitary-wall-h040.toml
 sed '/^# The sweep:/,$d; /^\[\[sweep\]\]/,$d' mps-cases/cases/solitary-wall.toml >"$sw_member"
 case_args() {
@@ -67,13 +79,6 @@ case_args() {
         *) return 1 ;;
     esac
 }
-IFS=, read -r -a case_list <<<"$cases"
-for c in "${case_list[@]}"; do
-    case_args "$c" >/dev/null || {
-        echo "bench-compare: unknown case '$c' (still-water, dambreak, solitary-wall, landslide)" >&2
-        exit 2
-    }
-done
 
 # The baseline binary, in its own worktree and target directory (kept for the next call).
 if [ ! -e "$scratch/.git" ]; then
