@@ -3,13 +3,17 @@
 //! section, and every figure, byte for byte); merge refuses incomplete or overlapping shard
 //! sets; `report --check` fails when a tolerance is tightened below the measured value.
 //!
-//! The smoke profile (resolution 0.5, 0.05 s) keeps this under a minute on 2 cores. The
-//! rounded smoke metrics are also an insta snapshot.
+//! The smoke profile (resolution 0.5, 0.05 s) is computed once, by the unsharded report
+//! (about 45 s on 2 cores): the shards start from its stored runs and must reuse every one of
+//! them (the same run ids under the same executable), so what they test is the sharding
+//! itself: the assignment, the manifests, merge's checks and the merged rendering. That a
+//! run computed again gives the same bits is `mps-cases/tests/determinism.rs` and the
+//! restart tests. The rounded smoke metrics are also an insta snapshot.
 
-use mps_validate::report::{self, ExecOptions, Profile, ReportSpec, RUN_TIME_HEADING};
+use mps_validate::report::{self, RUN_TIME_HEADING};
 use mps_validate::shard::Shard;
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Command, Stdio};
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("mps-validate-{name}-{}", std::process::id()));
@@ -55,6 +59,20 @@ fn figures(dir: &Path) -> Vec<(String, Vec<u8>)> {
         .collect();
     v.sort();
     v
+}
+
+/// Copies the directory `from` (files and subdirectories) to `to`.
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap_or_else(|e| panic!("{}: {e}", to.display()));
+    for e in std::fs::read_dir(from).unwrap_or_else(|e| panic!("{}: {e}", from.display())) {
+        let p = e.unwrap().path();
+        let q = to.join(p.file_name().unwrap());
+        if p.is_dir() {
+            copy_dir(&p, &q);
+        } else {
+            std::fs::copy(&p, &q).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        }
+    }
 }
 
 fn bin() -> Command {
@@ -116,58 +134,90 @@ fn three_shards_merged_equal_one_unsharded_run() {
         .map(|r| r.metric.value)
         .fold(0.0, f64::max);
     assert!(worst > 0.0, "a still tank at rest still has pressure noise");
-    let tol = |bound: f64| {
-        format!(
-            "[[tolerance]]\ncase = \"still-water\"\nmetric = \"bed_pressure_std_rel\"\nbound = {bound}\nkind = \"max\"\nwhy = \"test\"\n"
+    let tols = tmp("tolerances");
+    std::fs::create_dir_all(&tols).unwrap();
+    let tol = |factor: f64| {
+        let f = tols.join(format!("tol{factor}.toml"));
+        std::fs::write(
+            &f,
+            format!(
+                "[[tolerance]]\ncase = \"still-water\"\nmetric = \"bed_pressure_std_rel\"\nbound = {}\nkind = \"max\"\nwhy = \"test\"\n",
+                worst * factor
+            ),
         )
+        .unwrap();
+        f
     };
-    for (factor, pass) in [(0.5, false), (2.0, true)] {
-        let f = full.join(format!("tol{factor}.toml"));
-        std::fs::write(&f, tol(worst * factor)).unwrap();
-        let o = bin()
+    let spawn = |c: &mut Command| {
+        c.stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("run mps-validate")
+    };
+    // Everything below runs at once (no two processes share a directory): the failing check
+    // on the report and three shards through the CLI, each in a directory seeded with the
+    // unsharded report's stored runs of that shard (its manifest lists every run's id and
+    // directory); merge starts when the shards are done. The passing verdict comes from
+    // `mps-validate check` on the report's metrics.csv (the verdict code of `report --check`
+    // without a second re-render, which costs as much as a shard).
+    let whole = mps_validate::shard::Manifest::read(&full).expect("unsharded manifest");
+    let fail = spawn(
+        bin()
             .args(["report", "--profile", "smoke", "--check", "--out"])
             .arg(&full)
             .arg("--tolerances")
-            .arg(&f)
-            .output()
-            .expect("run mps-validate");
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.success(), pass, "factor {factor}: {err}");
-        if !pass {
-            assert!(
-                err.contains("FAIL") && err.contains("bed_pressure_std_rel"),
-                "{err}"
+            .arg(tol(0.5)),
+    );
+    let o = bin()
+        .arg("check")
+        .arg("--metrics")
+        .arg(full.join("metrics.csv"))
+        .arg("--tolerances")
+        .arg(tol(2.0))
+        .output()
+        .expect("run mps-validate");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "factor 2: {err}");
+    let dirs: Vec<PathBuf> = (1..=3).map(|k| tmp(&format!("shard{k}"))).collect();
+    let mut children = Vec::new();
+    for (k, d) in (1..=3).zip(&dirs) {
+        let shard = Shard { k, n: 3 };
+        for r in whole.runs.iter().filter(|r| shard.owns(&r.id)) {
+            copy_dir(
+                &full.join("runs").join(&r.dir),
+                &d.join("runs").join(&r.dir),
             );
         }
+        children.push(spawn(
+            bin()
+                .args(["report", "--profile", "smoke", "--shard"])
+                .arg(shard.to_string())
+                .arg("--out")
+                .arg(d),
+        ));
     }
-    // Those re-runs reused every run: index.md still gives the cold report's wall time (a
-    // cache hit's seconds would understate what the report costs), and says it re-rendered.
-    let md = read(&full.join("index.md"));
-    assert!(
-        md.contains(&format!("Report wall time: {:.1} s", cold.elapsed_s))
-            && md.contains("This re-render computed 0 of"),
-        "{}",
-        &md[md.find("Report wall time").unwrap_or(0)..]
-    );
-
-    // Three shards in-process, then merge.
-    let spec = ReportSpec::new(Profile::Smoke, None, None).unwrap();
-    let dirs: Vec<PathBuf> = (1..=3).map(|k| tmp(&format!("shard{k}"))).collect();
     let mut total = 0;
-    for (k, d) in (1..=3).zip(&dirs) {
-        let exec = ExecOptions {
-            shard: Shard { k, n: 3 },
-            ..ExecOptions::default()
-        };
-        report::report(d, &spec, &exec).expect("shard");
+    for ((k, d), child) in (1..=3).zip(&dirs).zip(children) {
+        let o = child.wait_with_output().expect("shard finishes");
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let m = mps_validate::shard::Manifest::read(d).expect("manifest");
         assert!(!m.runs.is_empty(), "shard {k} has runs");
         assert!(!d.join("index.md").exists(), "a shard does not render");
+        assert_eq!(m.matrix, whole.matrix, "shard {k} sees the whole matrix");
         total += m.runs.len();
-        assert_eq!(total <= m.matrix.len(), true);
+        // Every run of the shard is the unsharded report's run (same id and key), so it was
+        // reused: its stored metrics, wall time included, are byte for byte the seeded ones.
+        for r in &m.runs {
+            assert!(Shard { k, n: 3 }.owns(&r.id), "shard {k} ran {}", r.dir);
+            assert_eq!(
+                read(&d.join("runs").join(&r.dir).join("metrics.csv")),
+                read(&full.join("runs").join(&r.dir).join("metrics.csv")),
+                "shard {k} computed {} again",
+                r.dir
+            );
+        }
     }
-    let units = report::units(&spec).unwrap();
-    assert_eq!(total, units.len(), "the shards partition the matrix");
+    assert_eq!(total, whole.runs.len(), "the shards partition the matrix");
 
     // Merge refuses a missing shard, a shard given twice and a directory without manifest.
     let bad = tmp("merge-bad");
@@ -192,6 +242,23 @@ fn three_shards_merged_equal_one_unsharded_run() {
 
     let merged = tmp("merged");
     report::merge(&dirs, &merged).expect("merge");
+
+    let o = fail.wait_with_output().expect("check finishes");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "factor 0.5: {err}");
+    assert!(
+        err.contains("FAIL") && err.contains("bed_pressure_std_rel"),
+        "{err}"
+    );
+    // That re-run reused every run: index.md still gives the cold report's wall time (a
+    // cache hit's seconds would understate what the report costs), and says it re-rendered.
+    let md = read(&full.join("index.md"));
+    assert!(
+        md.contains(&format!("Report wall time: {:.1} s", cold.elapsed_s))
+            && md.contains("This re-render computed 0 of"),
+        "{}",
+        &md[md.find("Report wall time").unwrap_or(0)..]
+    );
     assert_eq!(
         metrics_without_timing(&merged),
         metrics_without_timing(&full)
@@ -217,7 +284,7 @@ fn three_shards_merged_equal_one_unsharded_run() {
     }
     assert!(read(&merged.join("index.md")).contains("Merged from 3 shards"));
 
-    for d in dirs.iter().chain([&full, &merged, &bad]) {
+    for d in dirs.iter().chain([&full, &tols, &merged, &bad]) {
         let _ = std::fs::remove_dir_all(d);
     }
 }
