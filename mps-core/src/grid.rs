@@ -99,6 +99,16 @@ impl PairsWithin<'_> {
         }
     }
 
+    /// An upper bound of the number of pairs [`PairsWithin::for_each`] visits for `i`: the
+    /// exact count for an indexed radius, the full list's count otherwise.
+    #[inline]
+    pub fn bound(&self, i: usize) -> usize {
+        match self.list {
+            Some(l) => l.len[i] as usize,
+            None => self.nb.range(i).len(),
+        }
+    }
+
     /// The radius (m).
     #[inline]
     pub fn radius(&self) -> Real {

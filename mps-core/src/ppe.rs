@@ -292,6 +292,8 @@ pub struct PressureSolver {
     pub particle_of: Vec<u32>,
     div: Vec<Real>,
     has_dirichlet: Vec<bool>,
+    /// Entries of each row in the staging layout of the assembly.
+    row_len: Vec<u32>,
     label: Vec<u32>,
     stack: Vec<u32>,
     comp: Vec<u32>,
@@ -396,9 +398,10 @@ impl PressureSolver {
             s
         };
 
-        // Rows are independent: pass 1 counts the entries of each row, pass 2 fills each
-        // row's own slice (in parallel; every row is summed in neighbour order and its
-        // columns sorted, so the matrix is the same whatever the thread count).
+        // Rows are independent: each row is filled into its own slice of a staging layout
+        // with room for every pair within the Laplacian radius plus the diagonal (in
+        // parallel; every row is summed in neighbour order and its columns sorted, so the
+        // matrix is the same whatever the thread count), then the rows are moved together.
         let nb = input.nb;
         let index_of = &self.index_of;
         let particle_of = &self.particle_of;
@@ -407,26 +410,15 @@ impl PressureSolver {
         m.n = nu;
         m.row_ptr.clear();
         m.row_ptr.resize(nu + 1, 0);
-        m.row_ptr[1..]
-            .par_iter_mut()
-            .zip(particle_of.par_iter())
-            .with_min_len(512)
-            .for_each(|(c, &ip)| {
-                let mut m = 1;
-                pairs.for_each(ip as usize, |j, _, d| {
-                    if d > 0.0
-                        && !ws.is_dummy_like(input.kind[j], input.surface[j])
-                        && index_of[j] != NONE
-                    {
-                        m += 1;
-                    }
-                });
-                *c = m;
-            });
+        for (c, &ip) in m.row_ptr[1..].iter_mut().zip(particle_of) {
+            *c = 1 + pairs.bound(ip as usize);
+        }
         for k in 0..nu {
             m.row_ptr[k + 1] += m.row_ptr[k];
         }
         let nnz = m.row_ptr[nu];
+        self.row_len.clear();
+        self.row_len.resize(nu, 0);
         m.col.clear();
         m.col.resize(nnz, 0);
         m.val.clear();
@@ -441,9 +433,10 @@ impl PressureSolver {
         self.rhs
             .par_iter_mut()
             .zip(self.has_dirichlet.par_iter_mut())
+            .zip(self.row_len.par_iter_mut())
             .enumerate()
             .with_min_len(512)
-            .for_each(|(row_k, (b_out, dir_out))| {
+            .for_each(|(row_k, ((b_out, dir_out), len_out))| {
                 let (cp, vp) = (cp, vp);
                 let i = particle_of[row_k] as usize;
                 let mut diag = alpha_diag;
@@ -468,8 +461,8 @@ impl PressureSolver {
                     }
                 };
                 let (s, e) = (row_ptr[row_k], row_ptr[row_k + 1]);
-                // SAFETY: row `row_k` owns [s, e) of `col`/`val` (sized by pass 1); no other
-                // task touches it.
+                // SAFETY: row `row_k` owns [s, e) of the staging `col`/`val`; no other task
+                // touches it.
                 let (cols, vals) = unsafe {
                     (
                         std::slice::from_raw_parts_mut(cp.0.add(s), e - s),
@@ -507,7 +500,7 @@ impl PressureSolver {
                 }
                 cols[len] = row_k as u32;
                 vals[len] = diag;
-                debug_assert_eq!(len + 1, e - s);
+                let (cols, vals) = (&mut cols[..len + 1], &mut vals[..len + 1]);
                 // Insertion sort by column: the columns are distinct and nearly ordered
                 // (cell order), and no buffer is needed.
                 for q in 1..cols.len() {
@@ -523,7 +516,23 @@ impl PressureSolver {
                 }
                 *b_out = b;
                 *dir_out = has_dirichlet;
+                *len_out = cols.len() as u32;
             });
+        // Move the rows together (each moves left, rows in order: nothing is overwritten
+        // before it is moved).
+        let mut w = 0;
+        for k in 0..nu {
+            let (s, l) = (m.row_ptr[k], self.row_len[k] as usize);
+            if s != w {
+                m.col.copy_within(s..s + l, w);
+                m.val.copy_within(s..s + l, w);
+            }
+            m.row_ptr[k] = w;
+            w += l;
+        }
+        m.row_ptr[nu] = w;
+        m.col.truncate(w);
+        m.val.truncate(w);
         self.guard_isolated_clusters()
     }
 
