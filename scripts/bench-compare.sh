@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # CPU time of the current tree against a baseline commit, case by case.
 #
-#   scripts/bench-compare.sh --baseline <commit> [--repeat N] [--cases a,b,...] [--out FILE.csv]
+#   scripts/bench-compare.sh --baseline <commit|binary> [--repeat N] [--cases a,b,...] [--out FILE.csv]
 #
-# Builds the baseline's `mps-validate` (release) in a scratch worktree
+# A baseline that is an executable file is used as it is (an `mps-validate` built elsewhere).
+# Otherwise it names a commit: the script builds the baseline's `mps-validate` (release) in a scratch worktree
 # ${TMPDIR:-/tmp}/mps-bench-<hash> with its own target directory (reused when it is already
 # built) and the current working tree's (its CARGO_TARGET_DIR, default ./target). Runs every
 # case N times per side (default 3) with one thread (RAYON_NUM_THREADS=1), interleaved
@@ -47,12 +48,18 @@ case "$repeat" in ''|*[!0-9]*|0) echo "bench-compare: --repeat expects a positiv
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 out=${out:-$root/reports/performance/bench-compare.csv}
-hash=$(git rev-parse --verify --quiet "${baseline}^{commit}") || {
-    echo "bench-compare: '$baseline' is not a commit" >&2
-    exit 2
-}
-short=${hash:0:10}
-scratch=${TMPDIR:-/tmp}/mps-bench-$short
+baseline_bin=""
+if [ -f "$baseline" ] && [ -x "$baseline" ]; then
+    baseline_bin=$(cd "$(dirname "$baseline")" && pwd)/$(basename "$baseline")
+    short=$(basename "$baseline")
+else
+    hash=$(git rev-parse --verify --quiet "${baseline}^{commit}") || {
+        echo "bench-compare: '$baseline' is neither an executable file nor a commit" >&2
+        exit 2
+    }
+    short=${hash:0:10}
+    scratch=${TMPDIR:-/tmp}/mps-bench-$short
+fi
 
 IFS=, read -r -a case_list <<<"$cases"
 for c in "${case_list[@]}"; do
@@ -81,18 +88,21 @@ case_args() {
 }
 
 # The baseline binary, in its own worktree and target directory (kept for the next call).
-if [ ! -e "$scratch/.git" ]; then
-    git worktree prune
-    rm -rf "$scratch"
-    git worktree add --detach "$scratch" "$hash" >/dev/null
+if [ -z "$baseline_bin" ]; then
+    if [ ! -e "$scratch/.git" ]; then
+        git worktree prune
+        rm -rf "$scratch"
+        git worktree add --detach "$scratch" "$hash" >/dev/null
+    fi
+    echo "== building the baseline $short in $scratch" >&2
+    (cd "$scratch" && CARGO_TARGET_DIR="$scratch/target" cargo build --release -p mps-validate)
+    baseline_bin=$scratch/target/release/mps-validate
 fi
-echo "== building the baseline $short in $scratch" >&2
-(cd "$scratch" && CARGO_TARGET_DIR="$scratch/target" cargo build --release -p mps-validate)
 echo "== building the current tree" >&2
 cargo build --release -p mps-validate
 cur_target=${CARGO_TARGET_DIR:-$root/target}
 # Copies, so that a rebuild during the benchmark cannot swap a binary between runs.
-cp "$scratch/target/release/mps-validate" "$work/mps-validate-baseline"
+cp "$baseline_bin" "$work/mps-validate-baseline"
 cp "$cur_target/release/mps-validate" "$work/mps-validate-current"
 
 # CPU seconds (user + sys) of one run; its outputs go to $work/<case>/<side>-<k>.
