@@ -79,8 +79,6 @@ fn main() {
     if let Some(v) = env("WS") {
         prm.ppe.wall_surface = if v == "dir" {
             mps_core::ppe::WallSurface::Dirichlet
-        } else if v == "all" {
-            mps_core::ppe::WallSurface::AllWalls
         } else {
             mps_core::ppe::WallSurface::Neumann
         };

@@ -14,12 +14,13 @@
 //! (same subtraction, `sqrt` of the same `x^2 + y^2`).
 //!
 //! **Radius lists.** Most operators read only the pairs within their own radius (2.1 l0 of
-//! a 3.4 l0 list: 40% of its pairs), and testing `|r_ij| < re` pair by pair is a branch that
-//! the processor cannot predict. [`Neighbours::index_radius`] registers a radius; every
-//! update then also lists, per particle, the neighbours closer than it, in the order of the
-//! full list, so [`Neighbours::for_each_within`] visits exactly the pairs the filtered loop
-//! would, in the same order, with the same `r_ij` and `|r_ij|` bits: sums over them are
-//! bit-identical to the filtered ones (4 more bytes per pair of the full list and radius).
+//! a 3.4 l0 list: a third of its pairs on the lattice), and testing `|r_ij| < re` pair by
+//! pair is a branch that the processor cannot predict. [`Neighbours::index_radius`]
+//! registers a radius; every update then also lists, per particle, the neighbours closer
+//! than it, in the order of the full list, so [`Neighbours::pairs_within`] visits exactly the
+//! pairs the filtered loop would, in the same order, with the same `r_ij` and `|r_ij|` bits:
+//! sums over them are bit-identical to the filtered ones (4 more bytes per pair of the full
+//! list and radius).
 //!
 //! Order is deterministic: for particle `i`, neighbours are listed cell by cell in a fixed
 //! 3 x 3 order and, inside a cell, by ascending index. Each `i`'s list depends on nothing but

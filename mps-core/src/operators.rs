@@ -32,8 +32,8 @@ use rayon::prelude::*;
 pub enum GradientForm {
     /// Koshizuka et al. (1998): `P_j - P^_i`.
     Standard,
-    /// Khayyer & Gotoh (2008) CMPS: `(P_i + P_j) - (P^_i + P^_j)`; conserves momentum.
-    #[default]
+    /// Khayyer & Gotoh (2008) CMPS: `(P_i + P_j) - (P^_i + P^_j)`; conserves momentum, but
+    /// with Eq. 7's P^ it gives zero gradient for a hydrostatic field (README, deviations).
     Cmps,
     /// The paper's Eq. 6 as printed: `(P_i + P_j) - 2 P^_i` (numerics guide flag F2).
     PaperEq6,
@@ -43,7 +43,8 @@ pub enum GradientForm {
     /// from the neighbours that vanishes on a full lattice but not next to the free surface,
     /// where it lifts the second row (measured: it expands a still-water column by 0.1% in
     /// 0.4 s and feeds the residual motion). With the corrective matrix, the difference form
-    /// is exact for linear fields on any neighbourhood.
+    /// is exact for linear fields on any neighbourhood. The higher-order variant's form.
+    #[default]
     Difference,
 }
 

@@ -59,9 +59,6 @@ pub enum LaplacianForm {
     /// `2d/s_f sum (re/r^3)(P_j - P_i)` (numerics guide 1.3).
     #[default]
     HigherOrder,
-    /// HL with the literal coefficient `(1/n0) sum (3 re/r^3)(P_j - P_i)` (2.13x / 1.86x too
-    /// large on the lattice at re = 2.1 / 3.1; kept to reproduce the literature).
-    HigherOrderLiteral,
 }
 
 /// Right-hand side of the PPE.
@@ -154,10 +151,6 @@ pub enum WallSurface {
     /// extrapolated from the fluid after the solve).
     #[default]
     Neumann,
-    /// Every wall particle, not only those on the surface test, is dummy-like: the PPE has
-    /// fluid unknowns only and the walls impose the hydrostatic Neumann condition (the
-    /// Adami, Hu & Adams 2012 wall treatment of SPH).
-    AllWalls,
 }
 
 impl WallSurface {
@@ -170,7 +163,6 @@ impl WallSurface {
             ParticleKind::Wall => match self {
                 WallSurface::Dirichlet => false,
                 WallSurface::Neumann => surface,
-                WallSurface::AllWalls => true,
             },
             ParticleKind::Fluid => false,
         }
@@ -374,9 +366,6 @@ impl PressureSolver {
                 (2.0 * D / (r.laplacian.n0 * r.laplacian.lambda), Standard::w)
             }
             LaplacianForm::HigherOrder => (2.0 * D / r.laplacian.s_f, |d, re| re / (d * d * d)),
-            LaplacianForm::HigherOrderLiteral => {
-                (1.0 / r.laplacian.n0, |d, re| 3.0 * re / (d * d * d))
-            }
         };
         let n0 = r.number_density.n0;
         let alpha_diag = params.compressibility / (dt * dt);

@@ -294,7 +294,7 @@ fn run_and_write(
     // The run executes inside a thread pool (RAYON_NUM_THREADS threads), so the solver's
     // parallel loops start on a worker: called from outside a pool, every loop is injected
     // into the global pool while the caller blocks (two context switches per loop, about
-    // 25 loops per step).
+    // 20 loops per step).
     let pool = rayon::ThreadPoolBuilder::new()
         .build()
         .context("building the thread pool")?;
