@@ -477,10 +477,10 @@ mod tests {
     use super::*;
 
     fn lcg(state: &mut u64) -> Real {
-        *state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((*state >> 11) as Real) / ((1u64 << 53) as Real)
+        let mut g = crate::math::Lcg(*state);
+        let v = g.next_f64();
+        *state = g.0;
+        v
     }
 
     fn jittered(nx: usize, ny: usize, amp: Real, seed: u64) -> Vec<Vec2> {

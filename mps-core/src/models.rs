@@ -310,13 +310,8 @@ mod tests {
     /// (fixed LCG), and its neighbour list at the Laplacian radius.
     fn block(jitter: Real) -> (Vec<Vec2>, Vec<ParticleKind>, Neighbours, Reference) {
         let l0 = 0.01;
-        let mut s = 17u64;
-        let mut rnd = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((s >> 11) as Real) / ((1u64 << 53) as Real) - 0.5
-        };
+        let mut g = crate::math::Lcg(17);
+        let mut rnd = || g.next_f64() - 0.5;
         let mut pos = Vec::new();
         for j in 0..15 {
             for i in 0..15 {

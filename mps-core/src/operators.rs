@@ -704,13 +704,8 @@ mod tests {
         // Jittered particles with arbitrary pressure: sum_i grad P_i (CMPS) = 0 when every
         // particle is fluid, because each pair term is antisymmetric.
         let l0 = 1.0;
-        let mut s = 5u64;
-        let mut rnd = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((s >> 11) as Real) / ((1u64 << 53) as Real)
-        };
+        let mut g = crate::math::Lcg(5);
+        let mut rnd = || g.next_f64();
         let mut pos = Vec::new();
         for iy in 0..12 {
             for ix in 0..12 {

@@ -660,13 +660,8 @@ mod tests {
     /// top two rows above `beta n0` removed so that a free surface exists.
     fn block(jitter: Real) -> (Vec<Vec2>, Vec<ParticleKind>, Reference) {
         let l0 = 0.01;
-        let mut s = 9u64;
-        let mut rnd = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((s >> 11) as Real) / ((1u64 << 53) as Real) - 0.5
-        };
+        let mut g = crate::math::Lcg(9);
+        let mut rnd = || g.next_f64() - 0.5;
         let (mut pos, mut kind) = (Vec::new(), Vec::new());
         for j in -4i32..12 {
             for i in -4i32..14 {

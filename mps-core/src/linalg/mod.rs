@@ -384,17 +384,7 @@ pub fn solve_dense(a: &CsrMatrix, b: &[Real]) -> Option<Vec<Real>> {
 pub(crate) mod testing {
     use super::{CsrMatrix, Real};
 
-    /// Tiny deterministic LCG (Knuth MMIX constants); no `rand` dependency.
-    pub struct Lcg(pub u64);
-    impl Lcg {
-        pub fn next_f64(&mut self) -> Real {
-            self.0 = self
-                .0
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (self.0 >> 11) as Real / (1u64 << 53) as Real
-        }
-    }
+    pub(crate) use crate::math::Lcg;
 
     /// Builds a CSR matrix from per-row maps (sorted by BTreeMap).
     fn from_rows(rows: Vec<std::collections::BTreeMap<u32, Real>>) -> CsrMatrix {
