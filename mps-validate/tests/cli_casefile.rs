@@ -193,6 +193,42 @@ fn a_shipped_file_runs_from_the_cli() {
     }
     assert!(dir.join("probes/bed_pressure.csv").is_file());
     assert!(dir.join("probes/diagnostics.csv").is_file());
+    // timings.csv: every stage of the step in step order, then probes, output and the total,
+    // whose seconds are the sum of the rows above it and whose share is 1.
+    let timings = std::fs::read_to_string(dir.join("timings.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = timings.lines().map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows[0], ["stage", "seconds", "share", "ms_per_step"]);
+    let names: Vec<&str> = rows[1..].iter().map(|r| r[0]).collect();
+    assert_eq!(
+        names,
+        [
+            "neighbours",
+            "number_density",
+            "closure",
+            "predictor",
+            "collision",
+            "free_surface",
+            "ppe_assembly",
+            "ppe_solve",
+            "gradient",
+            "correction",
+            "shifting",
+            "checks",
+            "probes",
+            "output",
+            "total"
+        ]
+    );
+    let secs: Vec<f64> = rows[1..].iter().map(|r| r[1].parse().unwrap()).collect();
+    let (parts, total) = (&secs[..secs.len() - 1], secs[secs.len() - 1]);
+    assert!(total > 0.0 && parts.iter().all(|&t| t >= 0.0), "{timings}");
+    // Each row is printed to 1e-6 s: the rounded parts sum to the rounded total within 1e-5.
+    assert!(
+        (parts.iter().sum::<f64>() - total).abs() < 1e-5,
+        "{timings}"
+    );
+    assert_eq!(rows.last().unwrap()[2], "1.0000");
+    assert!(secs[7] > 0.0, "a run solves the PPE: {timings}");
     // --closure overrides the file's closure.
     let out = bin()
         .args([
