@@ -109,12 +109,6 @@ impl PairsWithin<'_> {
             None => self.nb.range(i).len(),
         }
     }
-
-    /// The radius (m).
-    #[inline]
-    pub fn radius(&self) -> Real {
-        self.re
-    }
 }
 
 #[derive(Clone, Debug, Default)]
@@ -279,8 +273,7 @@ impl Neighbours {
             re,
             ..Default::default()
         });
-        // Largest first: each list is filtered from the next larger one (fewer pairs to
-        // test than the full list, same order).
+        // Largest first: `index_all` stops testing a pair at the first radius it is outside.
         self.radius_lists.sort_by(|a, b| b.re.total_cmp(&a.re));
         if !self.is_empty() {
             self.index_all();

@@ -13,7 +13,7 @@
 //! * the stabilisers: collision ([`CollisionParams`], `crate::collision`) and shifting
 //!   ([`ShiftingSpec`], `crate::shifting`), each with an explicit `None`.
 //!
-//! The turbulence closure is the fifth family; it keeps its own builder
+//! The turbulence closure is a family too; it keeps its own builder
 //! ([`crate::turbulence::ClosureSpec::build`]) because it carries per-particle state.
 //! [`StepModels`] is rebuilt from the parameters at every step (the values are a handful of
 //! words), so a change of `Simulation::params` between steps takes effect as it always did.
@@ -64,7 +64,6 @@ impl StepModels {
                 surface: p.ppe.wall_surface,
                 hydrostatic_dummies: p.ppe.dummy_hydrostatic,
                 ghost_clip: p.ghost_clip,
-                in_gradient: p.gradient_dummies,
                 viscosity: p.wall_viscosity,
             },
             gradient: PressureGradient {
@@ -81,7 +80,7 @@ impl StepModels {
 
 /// Wall treatment: which solid particles the PPE couples hydrostatically, how their pressure
 /// is continued from the fluid for the gradient, and which velocity they show the viscous
-/// term.
+/// term. Whether dummies are neighbours of the gradient is [`PressureGradient::with_dummies`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WallTreatment {
     /// Wall particles on the free-surface test: Dirichlet P = 0 or dummy-like Neumann
@@ -92,8 +91,6 @@ pub struct WallTreatment {
     /// Ghost pressures clipped at 0 before the gradient reads them
     /// (`SolverParams::ghost_clip`).
     pub ghost_clip: bool,
-    /// Dummies are neighbours of the pressure gradient (`SolverParams::gradient_dummies`).
-    pub in_gradient: bool,
     /// Velocity the solid particles show the viscous term (`SolverParams::wall_viscosity`).
     pub viscosity: WallViscosity,
 }

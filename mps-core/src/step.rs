@@ -15,7 +15,7 @@
 //! | number density `n*` | `number_density_predicted` | Eq. 5 at `r*` |
 //! | free surface | `free_surface` | Eq. 28 and sub-checks ([`crate::free_surface::SurfaceTest`]) |
 //! | PPE | `pressure_poisson` | Eq. 24 (sign corrected), `crate::ppe` |
-//! | pressure gradient | `pressure_gradient` | ghost pressures (`crate::boundary`), Eq. 6 family ([`PressureGradient`]) |
+//! | pressure gradient | `pressure_gradient` | ghost pressures (`crate::boundary`), Eq. 6 family ([`crate::models::PressureGradient`]) |
 //! | correction | `correction` | Eqs. 25-27: `u = u* - dt/rho grad P`, `r = r* + dt (u - u*)` |
 //! | shifting | `shifting` | stabiliser (`crate::shifting`) |
 //! | checks | `advance_and_check` | clock, NaN and escaped particles |
@@ -29,7 +29,7 @@ use crate::collision::{collide, CollisionFields};
 use crate::error::MpsError;
 use crate::grid::Neighbours;
 use crate::math::{Real, Vec2};
-use crate::models::{GradientScratch, PressureGradient, SourceDensity, StepModels};
+use crate::models::{GradientScratch, SourceDensity, StepModels};
 use crate::operators::{
     number_density_into, strain_rate, velocity_gradient_into, viscous_term_into, WallSurfaceData,
 };
@@ -568,8 +568,7 @@ impl Simulation {
             &mut p.pressure,
             &mut sc.ghost,
         );
-        let gradient: &PressureGradient = &models.gradient;
-        gradient.gradient_into(
+        models.gradient.gradient_into(
             &self.neighbours,
             &p.kind,
             &p.pressure,
