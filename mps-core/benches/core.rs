@@ -24,9 +24,23 @@ fn bench(c: &mut Criterion) {
     for (label, n) in sizes() {
         let (p, params) = tank(n);
         let re = params.radii.max(params.l0);
-        c.bench_function(&format!("neighbour_rebuild/{label}"), |b| {
+        // The list as the step keeps it: every operator radius indexed.
+        let indexed = || {
             let mut nb = Neighbours::new(re, params.skin * params.l0);
+            let r = &params.radii;
+            for f in [r.number_density, r.gradient, r.laplacian] {
+                nb.index_radius(f * params.l0);
+            }
+            nb
+        };
+        c.bench_function(&format!("neighbour_rebuild/{label}"), |b| {
+            let mut nb = indexed();
             b.iter(|| nb.rebuild(&p.pos))
+        });
+        c.bench_function(&format!("neighbour_refresh/{label}"), |b| {
+            let mut nb = indexed();
+            nb.rebuild(&p.pos);
+            b.iter(|| nb.refresh(&p.pos))
         });
 
         // A state after two steps: neighbour list, n* and surface flags as the PPE sees them.
