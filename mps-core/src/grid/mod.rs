@@ -207,26 +207,31 @@ pub struct PairsWithin<'a> {
 impl PairsWithin<'_> {
     /// Calls `f(j, r_ij, |r_ij|)` for every neighbour `j` of `i` with `|r_ij| < re`, in the
     /// order of the full list (`r_ij = r_j - r_i` at the last refresh).
+    ///
+    /// `f` has one call site, so the compiler inlines it into the loop (with a call site per
+    /// list kind it kept the operators' pair bodies as calls: about 15 instructions more per
+    /// pair). An unindexed radius filters the full list with the test of
+    /// [`Neighbours::within`] followed by `|r_ij| < re`, the same pairs and bits.
     #[inline(always)]
     pub fn for_each(&self, i: usize, mut f: impl FnMut(usize, Vec2, Real)) {
         let nb = self.nb;
         let pi = nb.pos[i];
-        match self.list {
-            Some(l) => {
-                for &j in &l.j[l.start[i] as usize..l.start[i + 1] as usize] {
-                    let r = nb.pos[j as usize] - pi;
-                    f(j as usize, r, r.norm_squared().sqrt());
-                }
+        let (js, filter) = match self.list {
+            Some(l) => (&l.j[l.start[i] as usize..l.start[i + 1] as usize], false),
+            None => (&nb.j[nb.range(i)], true),
+        };
+        let (re, hi) = (self.re, self.re * self.re * (1.0 + 1e-12));
+        for &j in js {
+            let r = nb.pos[j as usize] - pi;
+            let d2 = r.norm_squared();
+            if filter && d2 > hi {
+                continue;
             }
-            None => {
-                for k in nb.range(i) {
-                    if let Some((r, d)) = nb.within(i, k, self.re) {
-                        if d < self.re {
-                            f(nb.j[k] as usize, r, d);
-                        }
-                    }
-                }
+            let d = d2.sqrt();
+            if filter && d >= re {
+                continue;
             }
+            f(j as usize, r, d);
         }
     }
 
