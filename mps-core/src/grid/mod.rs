@@ -14,13 +14,16 @@
 //! (same subtraction, `sqrt` of the same `x^2 + y^2`).
 //!
 //! **Radius lists.** Most operators read only the pairs within their own radius (2.1 l0 of
-//! a 3.4 l0 list: a third of its pairs on the lattice), and testing `|r_ij| < re` pair by
-//! pair is a branch that the processor cannot predict. [`Neighbours::index_radius`]
-//! registers a radius; every update then also lists, per particle, the neighbours closer
-//! than it, in the order of the full list, so [`Neighbours::pairs_within`] visits exactly the
-//! pairs the filtered loop would, in the same order, with the same `r_ij` and `|r_ij|` bits:
-//! sums over them are bit-identical to the filtered ones (4 bytes per listed pair and 4 per
-//! particle).
+//! a 3.4 l0 list: a third of its pairs on the lattice). [`Neighbours::index_radius`]
+//! registers a radius `re`; every rebuild then also lists, per particle, the neighbours
+//! closer than `re + skin` at the build positions, in the order of the full list. Between
+//! rebuilds no particle moves more than `skin / 2`, so every pair closer than `re` now is on
+//! that list, and [`Neighbours::pairs_within`] visits the listed pairs with `|r_ij| < re` at
+//! the last refresh: exactly the pairs the filtered loop over the full list visits, in the
+//! same order, with the same `r_ij` and `|r_ij|` bits, so sums over them are bit-identical
+//! to the filtered ones. A refresh only takes the new positions; the lists change at
+//! rebuilds alone (4 bytes per listed pair and 4 per particle). A radius whose `re + skin`
+//! reaches the full list's cutoff reads the full list, filtered the same way.
 //!
 //! **One pass per build.** A rebuild tests each candidate of the 3 x 3 cells once: the
 //! particles are split into chunks of [`CHUNK`], each chunk lists its pairs (full list and
@@ -73,8 +76,8 @@ pub const CHUNK: usize = 128;
 /// Particles per block: a block's chunks are listed in parallel, then appended in order.
 pub const BLOCK: usize = 32 * CHUNK;
 
-/// The pairs of every particle closer than `re` at the last refresh, in the order of the
-/// full list: particle `i`'s neighbours are `j[start[i]..start[i + 1]]`.
+/// The pairs of every particle closer than `re + skin` at the last rebuild, in the order of
+/// the full list: particle `i`'s are `j[start[i]..start[i + 1]]`.
 #[derive(Clone, Debug, Default)]
 struct RadiusList {
     re: Real,
@@ -208,27 +211,27 @@ impl PairsWithin<'_> {
     /// Calls `f(j, r_ij, |r_ij|)` for every neighbour `j` of `i` with `|r_ij| < re`, in the
     /// order of the full list (`r_ij = r_j - r_i` at the last refresh).
     ///
-    /// `f` has one call site, so the compiler inlines it into the loop (with a call site per
-    /// list kind it kept the operators' pair bodies as calls: about 15 instructions more per
-    /// pair). An unindexed radius filters the full list with the test of
-    /// [`Neighbours::within`] followed by `|r_ij| < re`, the same pairs and bits.
+    /// The listed pairs (the radius list, or the full list for an unindexed radius) are
+    /// filtered with the test of [`Neighbours::within`] followed by `|r_ij| < re`. `f` has
+    /// one call site, so the compiler inlines it into the loop (with a call site per list
+    /// kind it kept the operators' pair bodies as calls).
     #[inline(always)]
     pub fn for_each(&self, i: usize, mut f: impl FnMut(usize, Vec2, Real)) {
         let nb = self.nb;
         let pi = nb.pos[i];
-        let (js, filter) = match self.list {
-            Some(l) => (&l.j[l.start[i] as usize..l.start[i + 1] as usize], false),
-            None => (&nb.j[nb.range(i)], true),
+        let js = match self.list {
+            Some(l) => &l.j[l.start[i] as usize..l.start[i + 1] as usize],
+            None => &nb.j[nb.range(i)],
         };
         let (re, hi) = (self.re, self.re * self.re * (1.0 + 1e-12));
         for &j in js {
             let r = nb.pos[j as usize] - pi;
             let d2 = r.norm_squared();
-            if filter && d2 > hi {
+            if d2 > hi {
                 continue;
             }
             let d = d2.sqrt();
-            if filter && d >= re {
+            if d >= re {
                 continue;
             }
             f(j as usize, r, d);
@@ -236,7 +239,7 @@ impl PairsWithin<'_> {
     }
 
     /// An upper bound of the number of pairs [`PairsWithin::for_each`] visits for `i`: the
-    /// exact count for an indexed radius, the full list's count otherwise.
+    /// number of listed pairs.
     #[inline]
     pub fn bound(&self, i: usize) -> usize {
         match self.list {
@@ -305,14 +308,15 @@ impl Neighbours {
     }
 
     /// Registers `re` (m, at most `re_max`) as a radius whose pairs are listed at every
-    /// rebuild and refresh from now on (and lists them now if the list is built).
+    /// rebuild from now on (and lists them now if the list is built).
     pub fn index_radius(&mut self, re: Real) {
         assert!(
             re <= self.re_max,
             "radius {re} beyond the list's re_max {}",
             self.re_max
         );
-        if self.radius_lists.iter().any(|l| l.re == re) {
+        if re >= self.re_max || self.radius_lists.iter().any(|l| l.re == re) {
+            // The full list is the list of `re_max`.
             return;
         }
         assert!(
@@ -340,11 +344,11 @@ impl Neighbours {
         }
     }
 
-    /// The in/out tests of the registered radii, largest first.
+    /// The in/out tests of the registered radii plus the skin, largest first.
     fn radius_tests(&self) -> ([RadiusTest; MAX_RADII], usize) {
         let mut tests = [RadiusTest::default(); MAX_RADII];
         for (t, l) in tests.iter_mut().zip(&self.radius_lists) {
-            *t = RadiusTest::new(l.re);
+            *t = RadiusTest::new(l.re + self.skin);
         }
         (tests, self.radius_lists.len())
     }
@@ -366,9 +370,8 @@ impl Neighbours {
         }
     }
 
-    /// Rebuilds every registered radius list at the current snapshot, in one pass over the
-    /// full list (a pair is inside radius `re` exactly when `sqrt(|r_ij|^2) < re`, the test
-    /// of the filtered loops: [`RadiusTest`]).
+    /// Lists every registered radius at the build positions, in one pass over the full list
+    /// (the same classification as [`Neighbours::rebuild`]'s).
     fn index_all(&mut self) {
         let n = self.len();
         let (tests, nl) = self.radius_tests();
@@ -380,7 +383,7 @@ impl Neighbours {
         let Self {
             offsets,
             j: jn,
-            pos,
+            build_pos: pos,
             radius_lists,
             chunks,
             ..
@@ -494,12 +497,12 @@ impl Neighbours {
         self.rebuilds = rebuilds;
     }
 
-    /// Takes `pos` as the positions of the pair geometry for the existing pairs.
+    /// Takes `pos` as the positions of the pair geometry for the existing pairs (the lists
+    /// stay those of the last rebuild).
     pub fn refresh(&mut self, pos: &[Vec2]) {
         debug_assert_eq!(pos.len(), self.len());
         self.pos.clear();
         self.pos.extend_from_slice(pos);
-        self.index_all();
     }
 }
 

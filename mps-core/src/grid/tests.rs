@@ -119,7 +119,12 @@ fn indexed_radius_pairs_are_the_filtered_pairs_bit_for_bit() {
     nb.index_radius(2.1);
     nb.index_radius(3.1);
     nb.index_radius(2.1);
-    assert_eq!(nb.radius_lists.len(), 2, "a radius is registered once");
+    nb.index_radius(2.6);
+    assert_eq!(
+        nb.radius_lists.len(),
+        2,
+        "a radius is registered once, and re_max reads the full list"
+    );
     let collect = |p: PairsWithin, i: usize| {
         let mut v = Vec::new();
         p.for_each(i, |j, r, d| {
@@ -129,7 +134,7 @@ fn indexed_radius_pairs_are_the_filtered_pairs_bit_for_bit() {
     };
     let mut s = 5u64;
     for step in 0..12 {
-        for re in [2.1, 3.1] {
+        for re in [2.1, 2.6] {
             let indexed = nb.pairs_within(re);
             assert!(indexed.list.is_some());
             let filtered = PairsWithin {
@@ -241,11 +246,17 @@ fn one_pass_rebuild_equals_the_two_pass_twin_across_blocks() {
             let mut got = Vec::new();
             p.for_each(i, |j, _, _| got.push(j as u32));
             assert_eq!(&got, want, "re {re} particle {i}");
-            assert_eq!(p.bound(i), want.len());
+            // The list holds the pairs within re + skin (at the build positions).
+            let listed = jn[offsets[i] as usize..offsets[i + 1] as usize]
+                .iter()
+                .filter(|&&j| (pos[j as usize] - pos[i]).norm() < re + 0.3)
+                .count();
+            assert_eq!(p.bound(i), listed);
         }
     }
-    // A refresh at moved positions lists the radius pairs again from the same full list.
-    let moved: Vec<Vec2> = pos.iter().map(|p| Vec2::new(p.x * 1.02, p.y)).collect();
+    // A refresh at positions moved by less than skin / 2 (at most 0.089 here) visits the
+    // pairs within the radius at the new positions from the same lists.
+    let moved: Vec<Vec2> = pos.iter().map(|p| Vec2::new(p.x * 1.001, p.y)).collect();
     nb.refresh(&moved);
     assert_eq!(nb.j, jn, "a refresh keeps the full list");
     let p = nb.pairs_within(2.1);
