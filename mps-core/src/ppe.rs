@@ -432,9 +432,9 @@ impl PressureSolver {
         let nnz = m.row_ptr[nu];
         self.row_len.clear();
         self.row_len.resize(nu, 0);
-        m.col.clear();
+        // Every staging slot a row uses is written before it is read, so the buffers are
+        // only grown (zero-filling them again at every step cost 1.8% of a still-water run).
         m.col.resize(nnz, 0);
-        m.val.clear();
         m.val.resize(nnz, 0.0);
         self.rhs.clear();
         self.rhs.resize(nu, 0.0);
