@@ -254,11 +254,22 @@ fn severity(kind: &str, v: f64) -> f64 {
 }
 
 fn row_matches(t: &Tolerance, closure: &str, r: &MetricRow) -> bool {
-    matches(&t.case, &r.case)
-        && metric_matches(&t.metric, &r.metric.metric)
-        && matches(closure, &r.closure)
-        && matches(&t.variant, &r.variant)
-        && resolution_matches(&t.resolution, &r.resolution)
+    row_selected(
+        [&t.case, &t.metric, closure, &t.variant, &t.resolution],
+        r,
+    )
+}
+
+/// Whether a row is selected by the patterns `[case, metric, closure, variant, resolution]`
+/// of an entry, with the semantics of `tolerances.toml` (`*` for any; a metric prefix ending
+/// in `*`; a resolution label matching rows of the same factor). The noise floors
+/// (`crate::noise`) and the trend figures (`crate::trend`) select rows the same way.
+pub fn row_selected(p: [&str; 5], r: &MetricRow) -> bool {
+    matches(p[0], &r.case)
+        && metric_matches(p[1], &r.metric.metric)
+        && matches(p[2], &r.closure)
+        && matches(p[3], &r.variant)
+        && resolution_matches(p[4], &r.resolution)
 }
 
 /// `t` over the rows whose closure matches `closure` (a name or `*`).

@@ -12,10 +12,14 @@ pub mod bem;
 pub mod cache;
 pub mod check;
 pub mod convergence;
+pub mod diff;
+pub mod diff_render;
 pub mod doc;
 pub mod fit;
+pub mod history;
 pub mod lab_report;
 pub mod labdata;
+pub mod noise;
 pub mod output;
 pub mod plots;
 pub mod potential_flow_checks;
@@ -27,6 +31,7 @@ pub mod report_still_water;
 pub mod report_wall;
 pub mod scaling;
 pub mod shard;
+pub mod trend;
 
 use anyhow::{bail, Context, Result};
 

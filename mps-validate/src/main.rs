@@ -15,6 +15,10 @@
 //!                  [--out DIR] [--rerun]
 //! mps-validate bench-scaling [--max-particles N] [--steps S] [--threads 1,2]
 //!                            [--resolutions F,..] [--out reports/performance]
+//! mps-validate diff OLD NEW [--tolerances FILE] [--floors FILE] [--out DIR]
+//! mps-validate history [--file reports/nightly/history.csv] [--metric PATTERN]
+//!                      [--since DATE] [--profile P] [--case C] [--plot DIR]
+//!                      [--record METRICS --date DATE [--commit C]]
 //! ```
 
 use anyhow::{bail, Context, Result};
@@ -31,8 +35,12 @@ use mps_validate::shard::Shard;
 use mps_validate::{check, fit, parse_resolution, report, scaling};
 use std::path::{Path, PathBuf};
 
+mod cli_history;
+
 /// The shipped tolerances file.
 const TOLERANCES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tolerances.toml");
+/// The shipped noise floors, beside the tolerances.
+const NOISE_FLOORS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/noise_floors.toml");
 
 #[derive(Parser)]
 #[command(
@@ -221,6 +229,61 @@ enum Command {
         /// Tolerances file.
         #[arg(long, default_value = TOLERANCES)]
         tolerances: PathBuf,
+    },
+    /// Compare two reports: every metric in both with its relative change, flagged where it
+    /// exceeds the metric's noise floor; the rows only in one side; every gate and target
+    /// whose state changed; performance (wall_time_s, steps) apart. Markdown on stdout (with
+    /// --out: DIR/diff.md, DIR/diff.csv, DIR/diff_gates.csv and the summary on stdout). Exit
+    /// status 1 when a gate fails in NEW that did not in OLD (docs/diff-and-history.md).
+    Diff {
+        /// The old report: a metrics.csv or a report directory.
+        old: PathBuf,
+        /// The new report: a metrics.csv or a report directory.
+        new: PathBuf,
+        /// Tolerances file whose gates and targets are scored on both sides.
+        #[arg(long, default_value = TOLERANCES)]
+        tolerances: PathBuf,
+        /// Noise-floors file.
+        #[arg(long, default_value = NOISE_FLOORS)]
+        floors: PathBuf,
+        /// Write diff.md, diff.csv and diff_gates.csv here.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Print what a history.csv holds (the metrics of every recorded night), draw its trend
+    /// figures (--plot DIR: one SVG per gate and target, bound drawn), or record a night
+    /// (--record METRICS --date DATE: replaces the rows of the same date and profile).
+    History {
+        /// The history file.
+        #[arg(long, default_value = "reports/nightly/history.csv")]
+        file: PathBuf,
+        /// Only this metric, or a prefix ending in `*`.
+        #[arg(long)]
+        metric: Option<String>,
+        /// Only nights on or after this date (YYYY-MM-DD).
+        #[arg(long)]
+        since: Option<String>,
+        /// Only this profile (with --record: the profile recorded, default nightly).
+        #[arg(long)]
+        profile: Option<String>,
+        /// Only this case.
+        #[arg(long)]
+        case: Option<String>,
+        /// Draw the trend figures (and an index.md listing them) into this directory.
+        #[arg(long)]
+        plot: Option<PathBuf>,
+        /// Tolerances file whose entries --plot draws.
+        #[arg(long, default_value = TOLERANCES)]
+        tolerances: PathBuf,
+        /// Record this metrics.csv (or report directory) as the night --date.
+        #[arg(long)]
+        record: Option<PathBuf>,
+        /// Date of the recorded night (YYYY-MM-DD).
+        #[arg(long)]
+        date: Option<String>,
+        /// Commit (or tag) of the recorded night's build.
+        #[arg(long, default_value = "unknown")]
+        commit: String,
     },
 }
 
@@ -680,5 +743,37 @@ fn real_main() -> Result<()> {
             let tols = check::load(&tolerances)?;
             run_check(&metrics, &tols, &tolerances)
         }
+        Command::Diff {
+            old,
+            new,
+            tolerances,
+            floors,
+            out,
+        } => cli_history::diff_cmd(&old, &new, &tolerances, &floors, out.as_deref()),
+        Command::History {
+            file,
+            metric,
+            since,
+            profile,
+            case,
+            plot,
+            tolerances,
+            record,
+            date,
+            commit,
+        } => cli_history::history_cmd(cli_history::HistoryArgs {
+            file,
+            query: mps_validate::history::Query {
+                metric,
+                since,
+                profile,
+                case,
+            },
+            record,
+            date,
+            commit,
+            plot,
+            tolerances,
+        }),
     }
 }
