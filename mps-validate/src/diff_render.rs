@@ -40,6 +40,8 @@ fn over(c: &Changed) -> String {
         "no floor".into()
     } else if c.over_floor.is_infinite() {
         "bit-exact metric changed".into()
+    } else if c.over_floor >= 1e4 {
+        format!("{:.2e}", c.over_floor)
     } else {
         format!("{:.2}", c.over_floor)
     }
@@ -47,7 +49,7 @@ fn over(c: &Changed) -> String {
 
 fn floor_cell(c: &Changed) -> String {
     match &c.floor {
-        Some(f) => format!("{} {}", f.kind.name(), num(f.floor)),
+        Some(f) => format!("{} {}", f.kind.name(), f.floor),
         None => "-".into(),
     }
 }

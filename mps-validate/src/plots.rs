@@ -196,7 +196,7 @@ pub fn xy_plot_with(
 /// corners and the middle right, and the one covering the fewest points wins (lines are
 /// sampled 16 times per segment, so a line crossing the box counts too; ties keep the
 /// earlier candidate, upper right first). `ty` maps y to the axis' linear scale.
-fn legend_corner(
+pub(crate) fn legend_corner(
     series: &[Series],
     (x0, x1): (f64, f64),
     (y0, y1): (f64, f64),

@@ -9,6 +9,7 @@
 use crate::check::{self, Tolerance, BEST_CLOSURE};
 use crate::history::{date_of, day_number, HistoryError, HistoryRow};
 use crate::output::MetricRow;
+use crate::plots::{legend_corner, Series};
 use plotters::prelude::*;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -68,6 +69,9 @@ const PALETTE: [RGBColor; MAX_SERIES] = [
 ];
 
 fn slug(s: &str) -> String {
+    if s == "*" {
+        return "any".into();
+    }
     let mut out = String::new();
     for c in s.chars() {
         if c.is_ascii_alphanumeric() || c == '.' {
@@ -100,22 +104,38 @@ fn lines(history: &[HistoryRow], t: &Tolerance) -> Result<Vec<Line>, HistoryErro
             .or_default()
             .push(h.row.clone());
     }
-    let mut keyed: Vec<Line> = Vec::new();
+    let mut keyed: Vec<([String; 4], Vec<(f64, f64)>)> = Vec::new();
     for (&day, rows) in &nights {
         for r in rows {
-            let label = format!(
-                "{} {} {} {}",
-                r.closure, r.variant, r.resolution, r.metric.metric
-            );
+            let id = [
+                r.closure.clone(),
+                r.variant.clone(),
+                r.resolution.clone(),
+                r.metric.metric.clone(),
+            ];
             let p = (day as f64, check::measured(&t.kind, r));
-            match keyed.iter_mut().find(|l| l.0 == label) {
+            match keyed.iter_mut().find(|l| l.0 == id) {
                 Some(l) => l.1.push(p),
-                None => keyed.push((label, vec![p])),
+                None => keyed.push((id, vec![p])),
             }
         }
     }
     if keyed.len() <= MAX_SERIES {
-        return Ok(keyed);
+        // Labels name only what differs between the lines (the title gives the rest).
+        let varies: Vec<usize> = (0..4)
+            .filter(|&k| keyed.iter().any(|l| l.0[k] != keyed[0].0[k]))
+            .collect();
+        return Ok(keyed
+            .into_iter()
+            .map(|(id, p)| {
+                let label = if varies.is_empty() {
+                    id[3].clone()
+                } else {
+                    varies.iter().map(|&k| id[k].as_str()).collect::<Vec<_>>().join(" ")
+                };
+                (label, p)
+            })
+            .collect());
     }
     let mut worst = Vec::new();
     for (&day, rows) in &nights {
@@ -130,8 +150,25 @@ fn lines(history: &[HistoryRow], t: &Tolerance) -> Result<Vec<Line>, HistoryErro
     )])
 }
 
+/// The unit of the rows `t` selects (the first one's; `1` without).
+fn unit_of(history: &[HistoryRow], t: &Tolerance) -> String {
+    let closure = if t.closure == BEST_CLOSURE { "*" } else { &t.closure };
+    history
+        .iter()
+        .find(|h| {
+            check::row_selected(
+                [&t.case, &t.metric, closure, &t.variant, &t.resolution],
+                &h.row,
+            )
+        })
+        .map(|h| h.row.metric.unit.clone())
+        .filter(|u| !u.is_empty())
+        .unwrap_or_else(|| "1".into())
+}
+
 /// Draws one SVG per entry of `tols` with data in `history` into `dir`, named
-/// `trend_NN_<case>_<metric>_<closure>_<resolution>.svg` (NN: the entry's place in the file).
+/// `trend_NN_<case>_<metric>_<closure>_<variant>_<resolution>.svg` (NN: the entry's place in
+/// the file; `*` reads `any`).
 pub fn render(
     history: &[HistoryRow],
     tols: &[Tolerance],
@@ -148,11 +185,12 @@ pub fn render(
             continue;
         }
         let file = format!(
-            "trend_{:02}_{}_{}_{}_{}.svg",
+            "trend_{:02}_{}_{}_{}_{}_{}.svg",
             i + 1,
             slug(&t.case),
             slug(&t.metric),
             slug(&t.closure),
+            slug(&t.variant),
             slug(&t.resolution)
         );
         let title = format!(
@@ -179,7 +217,8 @@ pub fn render(
             d.dedup();
             d.len()
         };
-        draw(&dir.join(&file), &title, t, &lines)?;
+        let unit = unit_of(history, t);
+        draw(&dir.join(&file), &title, t, &unit, &lines)?;
         out.push(Figure {
             file,
             title,
@@ -190,7 +229,13 @@ pub fn render(
     Ok(out)
 }
 
-fn draw(path: &Path, title: &str, t: &Tolerance, lines: &[Line]) -> Result<(), TrendError> {
+fn draw(
+    path: &Path,
+    title: &str,
+    t: &Tolerance,
+    unit: &str,
+    lines: &[Line],
+) -> Result<(), TrendError> {
     let err = |e: &dyn std::fmt::Display| TrendError::Draw {
         path: path.into(),
         message: e.to_string(),
@@ -232,9 +277,9 @@ fn draw(path: &Path, title: &str, t: &Tolerance, lines: &[Line]) -> Result<(), T
             .configure_mesh()
             .x_desc("night (UTC date)")
             .y_desc(if t.kind == "rel" {
-                "rel_error (value vs reference) [1]"
+                "rel_error (value vs reference) [1]".to_string()
             } else {
-                "value [metric unit]"
+                format!("value [{unit}]")
             })
             .x_labels(days.clamp(2, 8))
             .x_label_formatter(&|x| date_of(x.round() as i64))
@@ -280,9 +325,15 @@ fn draw(path: &Path, title: &str, t: &Tolerance, lines: &[Line]) -> Result<(), T
                 .draw_series(finite.iter().map(|&q| Circle::new(q, 4, c.filled())))
                 .map_err(|e| err(&e))?;
         }
+        let mut placed: Vec<Series> = lines
+            .iter()
+            .map(|(l, p)| Series::line(l, BLACK, p.clone()))
+            .collect();
+        placed.push(Series::line("bound", BLACK, vec![(x0, t.bound), (x1, t.bound)]));
+        let at = legend_corner(&placed, (x0, x1), (y0, y1), |y| y);
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
+            .position(at)
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .label_font(("sans-serif", 12))
