@@ -8,7 +8,7 @@
 #   - the night's metrics are recorded in reports/nightly/history.csv (a rerun on the same
 #     date replaces that night's rows);
 #   - diff-previous/ is `mps-validate diff` against the newest earlier night, and
-#     diff-baseline/ against the baseline named in reports/nightly/baseline (a tag or
+#     diff-baseline/ against the baseline named in scripts/nightly-baseline (a tag or
 #     commit; its committed reports/metrics.csv is the baseline), both summarised at the end
 #     of index.md;
 #   - trends/ holds one SVG per gate and target of mps-validate/tolerances.toml over the
@@ -21,6 +21,7 @@
 # Environment (for tests and reruns; docs/diff-and-history.md):
 #   MPS_NIGHTLY_DATE=YYYY-MM-DD   the night's date (default: today, UTC)
 #   MPS_NIGHTLY_DIR=DIR           instead of reports/nightly
+#   MPS_NIGHTLY_BASELINE=FILE     instead of scripts/nightly-baseline
 #   MPS_NIGHTLY_REUSE_WORK=1      skip the report run: publish DIR/work as it stands
 #   MPS_NIGHTLY_SKIP_TESTS=1      skip the verification tier (the ignored tests)
 #   MPS_VALIDATE_BIN=PATH         use this mps-validate instead of building it
@@ -92,15 +93,17 @@ else
     echo "No earlier night in $root." >>"$out/index.md"
 fi
 
-# What changed since the baseline (a tag or commit in $root/baseline; '#' starts a comment).
+# What changed since the baseline (a tag or commit in the baseline file; '#' starts a
+# comment).
 {
     echo
     echo "## Since the baseline"
     echo
 } >>"$out/index.md"
+baseline_file=${MPS_NIGHTLY_BASELINE:-scripts/nightly-baseline}
 base=""
-if [[ -f $root/baseline ]]; then
-    base=$(sed 's/#.*//' "$root/baseline" | tr -d '[:space:]')
+if [[ -f $baseline_file ]]; then
+    base=$(sed 's/#.*//' "$baseline_file" | tr -d '[:space:]')
 fi
 if [[ -n $base ]] && git show "$base:reports/metrics.csv" >"$out/baseline-metrics.csv" 2>/dev/null; then
     "$bin" diff "$out/baseline-metrics.csv" "$out/metrics.csv" --out "$out/diff-baseline" \
@@ -114,7 +117,7 @@ if [[ -n $base ]] && git show "$base:reports/metrics.csv" >"$out/baseline-metric
     } >>"$out/index.md"
 else
     rm -f "$out/baseline-metrics.csv"
-    echo "No baseline: $root/baseline names no revision with a committed reports/metrics.csv${base:+ ($base)}." >>"$out/index.md"
+    echo "No baseline: $baseline_file names no revision with a committed reports/metrics.csv${base:+ ($base)}." >>"$out/index.md"
 fi
 
 # Trends of every gate and target over the nights.

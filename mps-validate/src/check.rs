@@ -254,10 +254,7 @@ fn severity(kind: &str, v: f64) -> f64 {
 }
 
 fn row_matches(t: &Tolerance, closure: &str, r: &MetricRow) -> bool {
-    row_selected(
-        [&t.case, &t.metric, closure, &t.variant, &t.resolution],
-        r,
-    )
+    row_selected([&t.case, &t.metric, closure, &t.variant, &t.resolution], r)
 }
 
 /// Whether a row is selected by the patterns `[case, metric, closure, variant, resolution]`

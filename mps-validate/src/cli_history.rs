@@ -109,10 +109,7 @@ pub fn history_cmd(a: HistoryArgs) -> Result<()> {
         bail!("{}: no history file", a.file.display());
     }
     let all = history::read(&a.file)?;
-    let rows: Vec<history::HistoryRow> = all
-        .into_iter()
-        .filter(|h| a.query.selects(h))
-        .collect();
+    let rows: Vec<history::HistoryRow> = all.into_iter().filter(|h| a.query.selects(h)).collect();
     match &a.plot {
         Some(dir) => {
             let tols = check::load(&a.tolerances)?;

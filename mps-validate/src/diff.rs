@@ -353,8 +353,18 @@ mod tests {
 
     #[test]
     fn changes_are_flagged_against_the_floor() {
-        let old = vec![row("a", 1.0), row("b", 1.0), row("steps", 100.0), row("gone", 1.0)];
-        let new = vec![row("a", 1.005), row("b", 1.02), row("steps", 90.0), row("c", 1.0)];
+        let old = vec![
+            row("a", 1.0),
+            row("b", 1.0),
+            row("steps", 100.0),
+            row("gone", 1.0),
+        ];
+        let new = vec![
+            row("a", 1.005),
+            row("b", 1.02),
+            row("steps", 90.0),
+            row("c", 1.0),
+        ];
         let p = Path::new("x");
         let d = diff((p, &old), (p, &new), &floors(), &[]).unwrap();
         assert!(!d.is_empty());

@@ -217,7 +217,9 @@ fn only_list(s: &mut String, rows: &[MetricRow]) {
         let _ = writeln!(s, "None.\n");
         return;
     }
-    let mut groups: Vec<((String, String, String, String), Vec<&str>)> = Vec::new();
+    // (case, closure, variant, resolution) and the metric names of that run.
+    type Group<'a> = ((String, String, String, String), Vec<&'a str>);
+    let mut groups: Vec<Group> = Vec::new();
     for r in rows {
         let g = (
             r.case.clone(),
@@ -343,10 +345,17 @@ pub fn rows_csv(d: &Diff) -> std::io::Result<Vec<u8>> {
         ])
         .map_err(csv_err)?;
     }
-    for (section, rows, old_side) in [("only_old", &d.only_old, true), ("only_new", &d.only_new, false)] {
+    for (section, rows, old_side) in [
+        ("only_old", &d.only_old, true),
+        ("only_new", &d.only_new, false),
+    ] {
         for r in rows {
             let v = format!("{}", r.metric.value);
-            let (o, n) = if old_side { (v, String::new()) } else { (String::new(), v) };
+            let (o, n) = if old_side {
+                (v, String::new())
+            } else {
+                (String::new(), v)
+            };
             w.write_record([
                 section,
                 &r.case,

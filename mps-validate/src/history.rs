@@ -88,7 +88,20 @@ pub fn day_number(date: &str) -> Result<i64, HistoryError> {
     };
     let (y, m, d) = (part(0..4)?, part(5..7)?, part(8..10)?);
     let leap = (y % 4 == 0 && y % 100 != 0) || y % 400 == 0;
-    let days_in = [31, if leap { 29 } else { 28 }, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31];
+    let days_in = [
+        31,
+        if leap { 29 } else { 28 },
+        31,
+        30,
+        31,
+        30,
+        31,
+        31,
+        30,
+        31,
+        30,
+        31,
+    ];
     if !(1..=12).contains(&m) || d < 1 || d > days_in[(m - 1) as usize] {
         return Err(bad());
     }
@@ -147,9 +160,12 @@ pub fn read(path: &Path) -> Result<Vec<HistoryRow>, HistoryError> {
             if s.is_empty() {
                 return Ok(None);
             }
-            s.parse::<f64>()
-                .map(Some)
-                .map_err(|_| malformed(format!("line {line}: bad number '{s}' in {}", HISTORY_HEADER[k])))
+            s.parse::<f64>().map(Some).map_err(|_| {
+                malformed(format!(
+                    "line {line}: bad number '{s}' in {}",
+                    HISTORY_HEADER[k]
+                ))
+            })
         };
         out.push(HistoryRow {
             date: rec[0].into(),
@@ -189,7 +205,10 @@ fn to_csv(rows: &[HistoryRow]) -> Result<Vec<u8>, csv::Error> {
             &r.resolution,
             &r.metric.metric,
             &format!("{}", r.metric.value),
-            &r.metric.rel_error.map(|v| format!("{v}")).unwrap_or_default(),
+            &r.metric
+                .rel_error
+                .map(|v| format!("{v}"))
+                .unwrap_or_default(),
             &r.metric.unit,
         ])?;
     }
@@ -300,12 +319,25 @@ mod tests {
     #[test]
     fn dates_round_trip_and_bad_dates_are_refused() {
         assert_eq!(day_number("1970-01-01").unwrap(), 0);
-        assert_eq!(day_number("2026-12-20").unwrap() - day_number("2026-11-30").unwrap(), 20);
-        assert_eq!(day_number("2024-03-01").unwrap() - day_number("2024-02-28").unwrap(), 2);
+        assert_eq!(
+            day_number("2026-12-20").unwrap() - day_number("2026-11-30").unwrap(),
+            20
+        );
+        assert_eq!(
+            day_number("2024-03-01").unwrap() - day_number("2024-02-28").unwrap(),
+            2
+        );
         for d in ["2026-12-20", "2000-02-29", "1999-12-31"] {
             assert_eq!(date_of(day_number(d).unwrap()), d);
         }
-        for d in ["2026-13-01", "2026-02-29", "20261220", "2026-1-20", "yyyy-mm-dd", ""] {
+        for d in [
+            "2026-13-01",
+            "2026-02-29",
+            "20261220",
+            "2026-1-20",
+            "yyyy-mm-dd",
+            "",
+        ] {
             assert!(day_number(d).is_err(), "{d}");
         }
     }
@@ -316,12 +348,18 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let p = dir.join("history.csv");
         let head = HISTORY_HEADER.join(",");
-        std::fs::write(&p, format!("{head}\n2026-12-20,abc,nightly,c,none,v,paper,m,x,,1\n"))
-            .unwrap();
+        std::fs::write(
+            &p,
+            format!("{head}\n2026-12-20,abc,nightly,c,none,v,paper,m,x,,1\n"),
+        )
+        .unwrap();
         let e = read(&p).unwrap_err().to_string();
         assert!(e.contains("line 2") && e.contains("bad number"), "{e}");
         std::fs::write(&p, "date,value\n").unwrap();
-        assert!(read(&p).unwrap_err().to_string().contains("unexpected header"));
+        assert!(read(&p)
+            .unwrap_err()
+            .to_string()
+            .contains("unexpected header"));
         std::fs::remove_dir_all(&dir).ok();
     }
 }

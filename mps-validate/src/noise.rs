@@ -158,10 +158,7 @@ pub fn parse(text: &str, path: &Path) -> Result<Vec<NoiseFloor>, NoiseError> {
             message,
         };
         if !(e.floor.is_finite() && e.floor >= 0.0) {
-            return Err(bad(format!(
-                "floor is {}, expected a number >= 0",
-                e.floor
-            )));
+            return Err(bad(format!("floor is {}, expected a number >= 0", e.floor)));
         }
         if e.why.trim().is_empty() {
             return Err(bad("no `why`: every floor names its measurement".into()));
@@ -238,7 +235,7 @@ why = "w"
         let f = floor_for(&floors, &row("landslide", "volume_change_rel")).unwrap();
         assert_eq!(f.kind, FloorKind::Rel);
         assert!((change_of(FloorKind::Rel, 2.0, 2.2) - 0.1).abs() < 1e-12);
-        assert_eq!(change_of(FloorKind::Abs, 1e-15, 3e-15), 2e-15);
+        assert!((change_of(FloorKind::Abs, 1e-15, 3e-15) - 2e-15).abs() < 1e-30);
         assert_eq!(change_of(FloorKind::Rel, 0.0, 1.0), f64::INFINITY);
         assert_eq!(change_of(FloorKind::Rel, f64::NAN, f64::NAN), 0.0);
         assert_eq!(change_of(FloorKind::Abs, f64::NAN, 1.0), f64::INFINITY);

@@ -104,7 +104,9 @@ fn lines(history: &[HistoryRow], t: &Tolerance) -> Result<Vec<Line>, HistoryErro
             .or_default()
             .push(h.row.clone());
     }
-    let mut keyed: Vec<([String; 4], Vec<(f64, f64)>)> = Vec::new();
+    // (closure, variant, resolution, metric) and the points of that row.
+    type Keyed = ([String; 4], Vec<(f64, f64)>);
+    let mut keyed: Vec<Keyed> = Vec::new();
     for (&day, rows) in &nights {
         for r in rows {
             let id = [
@@ -131,7 +133,11 @@ fn lines(history: &[HistoryRow], t: &Tolerance) -> Result<Vec<Line>, HistoryErro
                 let label = if varies.is_empty() {
                     id[3].clone()
                 } else {
-                    varies.iter().map(|&k| id[k].as_str()).collect::<Vec<_>>().join(" ")
+                    varies
+                        .iter()
+                        .map(|&k| id[k].as_str())
+                        .collect::<Vec<_>>()
+                        .join(" ")
                 };
                 (label, p)
             })
@@ -152,7 +158,11 @@ fn lines(history: &[HistoryRow], t: &Tolerance) -> Result<Vec<Line>, HistoryErro
 
 /// The unit of the rows `t` selects (the first one's; `1` without).
 fn unit_of(history: &[HistoryRow], t: &Tolerance) -> String {
-    let closure = if t.closure == BEST_CLOSURE { "*" } else { &t.closure };
+    let closure = if t.closure == BEST_CLOSURE {
+        "*"
+    } else {
+        &t.closure
+    };
     history
         .iter()
         .find(|h| {
@@ -240,7 +250,12 @@ fn draw(
         path: path.into(),
         message: e.to_string(),
     };
-    let pts = || lines.iter().flat_map(|l| l.1.iter()).filter(|p| p.1.is_finite());
+    let pts = || {
+        lines
+            .iter()
+            .flat_map(|l| l.1.iter())
+            .filter(|p| p.1.is_finite())
+    };
     let (mut x0, mut x1) = (f64::INFINITY, f64::NEG_INFINITY);
     let (mut y0, mut y1) = (t.bound, t.bound);
     for p in pts() {
@@ -258,7 +273,11 @@ fn draw(
     if two_sided {
         y0 = y0.min(-t.bound);
     }
-    let pad_y = if y1 > y0 { 0.08 * (y1 - y0) } else { 0.5 * y0.abs().max(1e-12) };
+    let pad_y = if y1 > y0 {
+        0.08 * (y1 - y0)
+    } else {
+        0.5 * y0.abs().max(1e-12)
+    };
     let (x0, x1) = (x0 - 0.5, x1 + 0.5);
     let (y0, y1) = (y0 - pad_y, y1 + pad_y);
     let tmp = path.with_extension("svg.tmp");
@@ -320,7 +339,9 @@ fn draw(
                 .draw_series(LineSeries::new(finite.iter().copied(), c.stroke_width(2)))
                 .map_err(|e| err(&e))?
                 .label(label.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2))
+                });
             chart
                 .draw_series(finite.iter().map(|&q| Circle::new(q, 4, c.filled())))
                 .map_err(|e| err(&e))?;
@@ -329,7 +350,11 @@ fn draw(
             .iter()
             .map(|(l, p)| Series::line(l, BLACK, p.clone()))
             .collect();
-        placed.push(Series::line("bound", BLACK, vec![(x0, t.bound), (x1, t.bound)]));
+        placed.push(Series::line(
+            "bound",
+            BLACK,
+            vec![(x0, t.bound), (x1, t.bound)],
+        ));
         let at = legend_corner(&placed, (x0, x1), (y0, y1), |y| y);
         chart
             .configure_series_labels()
@@ -393,12 +418,15 @@ mod tests {
         assert_eq!(l.len(), 2);
         assert_eq!(l[0].1.len(), 2);
         assert_eq!(lines(&h, &tol("other", "*")).unwrap().len(), 0);
-        for k in 0..MAX_SERIES {
+        for k in 0..=MAX_SERIES {
             h.push(night("2026-12-21", "none", &format!("m[k={k}]"), k as f64));
         }
         let l = lines(&h, &tol("m[*", BEST_CLOSURE)).unwrap();
         assert_eq!(l.len(), 1, "{l:?}");
-        assert_eq!(l[0].1, vec![(day_number("2026-12-21").unwrap() as f64, 7.0)]);
+        assert_eq!(
+            l[0].1,
+            vec![(day_number("2026-12-21").unwrap() as f64, MAX_SERIES as f64)]
+        );
     }
 
     #[test]
@@ -412,7 +440,10 @@ mod tests {
         assert_eq!(figs.len(), 1);
         assert_eq!(figs[0].nights, 2);
         let svg = std::fs::read_to_string(dir.join(&figs[0].file)).unwrap();
-        assert!(svg.contains("2026-12-21") && svg.contains("bound 0.014"), "labels");
+        assert!(
+            svg.contains("2026-12-21") && svg.contains("bound 0.014"),
+            "labels"
+        );
         std::fs::remove_dir_all(&dir).ok();
     }
 }
