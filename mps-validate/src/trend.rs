@@ -151,7 +151,11 @@ fn lines(history: &[HistoryRow], t: &Tolerance) -> Result<Vec<Line>, HistoryErro
         }
     }
     Ok(vec![(
-        format!("worst of the {} matching rows", keyed.len()),
+        if t.closure == BEST_CLOSURE {
+            format!("worst row of the best closure ({} rows match)", keyed.len())
+        } else {
+            format!("worst of the {} matching rows", keyed.len())
+        },
         worst,
     )])
 }
