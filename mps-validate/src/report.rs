@@ -58,9 +58,8 @@ pub fn tick(bar: &ProgressBar, t: f64, end: f64) {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Profile {
     /// Every case under every closure at the base resolution (the potential-flow
-    /// verification cases with closure none), plus two refined twins (closure none,
-    /// resolution x2): the landslide, for the eta self-convergence, and the solitary-wall
-    /// sweep, for the resolution-2 target of tolerances.toml.
+    /// verification cases with closure none), plus the refined twin of the landslide
+    /// (closure none, resolution x2) for the eta self-convergence.
     Default,
     /// Default plus every run at resolution x2, plus resolution x4 for closure none,
     /// higher-order, of still water, the solitary-wall sweep and the landslide (the x4 runs
@@ -216,9 +215,9 @@ pub fn matrix(profile: Profile) -> Vec<RunKey> {
     }
     // The refined twin for eta self-convergence (closure none only: one 12k-particle run).
     keys.push(key("landslide", ClosureSpec::None, ho, 2));
-    // The solitary-wave issue's resolution-2 acceptance of the inviscid wall run-up (a target
-    // of tolerances.toml) and its convergence table.
-    keys.push(key("solitary-wall", ClosureSpec::None, ho, 2));
+    // The resolution-2 twin of the solitary-wall sweep (a target of tolerances.toml, no gate;
+    // 190 of the default report's 1 000 CPU-s when it was in it) is in the nightly profile,
+    // which adds x2 of every base run.
     // Verification against potential flow (not in the paper) at the base resolution: the
     // hump released from rest, the exact solitary wave on the wall (the inviscid yardstick of
     // R/h) and on the 45-degree slope (that of the slope run-up). Their refined runs, which
@@ -1203,9 +1202,10 @@ fn index_doc(rows: &[MetricRow], all_rows: &[MetricRow], res: &str, spec: &Repor
     d.push(Block::Para(
         "Which profile holds what: `default` runs every case under every closure at the base \
          resolution, the potential-flow verification cases (hump-rest, solitary-wall-exact, \
-         solitary-slope-exact) at the base resolution, and two refined twins of closure none at x2 \
-         (the solitary-wall sweep and the landslide); it computes every gate of tolerances.toml. \
-         `nightly` adds x2 of every run (the potential-flow convergence among them) and x4 of \
+         solitary-slope-exact) at the base resolution, and the refined twin of the landslide at x2 \
+         (closure none, its eta self-convergence); it computes every gate of tolerances.toml. \
+         `nightly` adds x2 of every run (the solitary-wall sweep's resolution-2 target and the \
+         potential-flow convergence among them) and x4 of \
          closure none for still water, the solitary wall and the landslide, and the convergence \
          table. `smoke` is the default matrix at resolution 0.5 for 0.05 s."
             .into(),
