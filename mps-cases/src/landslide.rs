@@ -360,6 +360,13 @@ fn nd(pts: &[Vec2], x: Real, y: Real, re: Real) -> Real {
 
 /// Method A on the points `pts` (already restricted to `|x_j - x| < re`): the highest y where
 /// the number density reaches `level` (absolute), or `None`.
+///
+/// The density at a height sums over the points of a window of heights around it (those
+/// within `re` of the window, in the order of `pts`), refilled as the scan moves down: a point
+/// farther than `re` from the evaluation height adds an exact `0.0` (`Standard::w`), so the
+/// sum has the bits of the sum over every point (test
+/// `method_a_window_equals_the_sum_over_every_point`) and each evaluation reads a few rows of
+/// the column instead of all of them.
 pub fn method_a_crossing(pts: &[Vec2], x: Real, re: Real, level: Real, l0: Real) -> Option<Real> {
     if pts.is_empty() {
         return None;
@@ -370,14 +377,33 @@ pub fn method_a_crossing(pts: &[Vec2], x: Real, re: Real, level: Real, l0: Real)
             (a.min(p.y), b.max(p.y))
         });
     let step = l0 / 8.0;
+    // Heights a window serves, and the margin by which its points reach beyond it: a point
+    // outside satisfies |y_j - y| >= re (1 + 1e-6) for every height y of the window, so its
+    // computed distance is at least re despite rounding.
+    let span = re;
+    let reach = re * (1.0 + 1e-6);
+    let mut near: Vec<Vec2> = Vec::new();
+    let mut window_lo = Real::INFINITY;
     let mut y = hi + re;
     while y > lo - re {
         let y_next = y - step;
-        if nd(pts, x, y_next, re) >= level {
+        if y_next < window_lo {
+            // The window [y_next - span, y] holds the scan's next heights and the whole
+            // bisection interval of any crossing found in them (which keeps only the points
+            // within `re` of that interval).
+            window_lo = y_next - span;
+            let (bottom, top) = (window_lo - reach, y + reach);
+            near.clear();
+            near.extend(pts.iter().copied().filter(|p| p.y > bottom && p.y < top));
+        }
+        if nd(&near, x, y_next, re) >= level {
+            // The bisection's heights lie in [y_next, y]: its own, smaller window.
+            let (bottom, top) = (y_next - reach, y + reach);
+            near.retain(|p| p.y > bottom && p.y < top);
             let (mut a, mut b) = (y_next, y); // n(a) >= level > n(b)
             for _ in 0..40 {
                 let m = 0.5 * (a + b);
-                if nd(pts, x, m, re) >= level {
+                if nd(&near, x, m, re) >= level {
                     a = m;
                 } else {
                     b = m;

@@ -3,7 +3,7 @@
 //! metric.
 
 use mps_cases::landslide::{
-    eta_self_convergence, load_reference, method_a_lattice_offset, motion_law, profile_name,
+    eta_self_convergence, load_reference, method_a_crossing, method_a_lattice_offset, motion_law, profile_name,
     Landslide, LandslideProbe, Layout, ReferenceError, DEPTH, PROFILE_TIMES, WEDGE_LEG,
 };
 use mps_cases::probes::ProbeTable;
@@ -11,8 +11,8 @@ use mps_cases::{run_case, Case, RunOptions};
 use mps_core::body::MotionLaw;
 use mps_core::grid::Neighbours;
 use mps_core::operators::number_density_into;
-use mps_core::weight::{LatticeSums, Standard};
-use mps_core::{ParticleKind, SolverParams};
+use mps_core::weight::{LatticeSums, Standard, WeightFn};
+use mps_core::{ParticleKind, SolverParams, Vec2};
 
 #[test]
 fn wedge_starts_just_above_the_water_and_sits_on_the_slope() {
@@ -143,6 +143,73 @@ fn method_a_offset_is_the_flat_lattice_value() {
     let n0 = LatticeSums::from_lattice::<Standard>(l0, 2.1 * l0).n0;
     let off = method_a_lattice_offset(l0, 2.1 * l0, 0.5 * n0);
     assert!((off / l0 - 0.279).abs() < 0.01, "offset {} l0", off / l0);
+}
+
+/// The naive twin of `method_a_crossing`: every point in every density sum.
+fn method_a_crossing_naive(pts: &[Vec2], x: f64, re: f64, level: f64, l0: f64) -> Option<f64> {
+    let nd = |y: f64| -> f64 {
+        pts.iter()
+            .map(|p| Standard::w(((p.x - x).powi(2) + (p.y - y).powi(2)).sqrt(), re))
+            .sum()
+    };
+    let (lo, hi) = pts
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.y), b.max(p.y)));
+    let mut y = hi + re;
+    while y > lo - re {
+        let y_next = y - l0 / 8.0;
+        if nd(y_next) >= level {
+            let (mut a, mut b) = (y_next, y);
+            for _ in 0..40 {
+                let m = 0.5 * (a + b);
+                if nd(m) >= level {
+                    a = m;
+                } else {
+                    b = m;
+                }
+            }
+            return Some(0.5 * (a + b));
+        }
+        y = y_next;
+    }
+    None
+}
+
+#[test]
+fn method_a_window_equals_the_sum_over_every_point() {
+    // Jittered water columns of several depths, with a detached droplet above some of them
+    // (the scan must pass it) and points exactly re away from the crossing's heights: the
+    // windowed crossing must have the bits of the naive one (the dropped terms are exact
+    // zeros), including `None` for a column too sparse to reach the level.
+    let l0 = 0.01;
+    let re = 2.1 * l0;
+    let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+    let mut rnd = || {
+        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let n0 = 6.0; // a level of the order of the lattice's n0 at 2.1 l0
+    let mut checked = 0;
+    for (rows, droplet, level) in [(5, false, n0), (40, true, n0), (80, false, 0.5 * n0), (2, true, 1e3)] {
+        let mut pts = Vec::new();
+        for i in -4..=4 {
+            for j in 0..rows {
+                let jit = if (i + j) % 3 == 0 { 0.0 } else { 0.2 * l0 };
+                pts.push(Vec2::new(i as f64 * l0 + jit * rnd(), j as f64 * l0 + jit * rnd()));
+            }
+        }
+        if droplet {
+            pts.push(Vec2::new(0.5 * l0, rows as f64 * l0 + 7.0 * re));
+        }
+        let pts: Vec<Vec2> = pts.into_iter().filter(|p| p.x.abs() < re).collect();
+        let naive = method_a_crossing_naive(&pts, 0.0, re, level, l0);
+        let fast = method_a_crossing(&pts, 0.0, re, level, l0);
+        assert_eq!(naive.map(f64::to_bits), fast.map(f64::to_bits), "rows {rows}");
+        checked += naive.is_some() as usize;
+    }
+    // Three of the four columns cross the level (the 1e3 one cannot): the comparison is not
+    // only of `None`s.
+    assert_eq!(checked, 3);
 }
 
 #[test]
