@@ -129,6 +129,7 @@ fn pair_pass(
     pair: impl Fn(&[Vec2], usize, usize, Vec2, Real) -> (Vec2, bool) + Sync,
 ) -> usize {
     let v: &[Vec2] = vel;
+    let pairs = nb.pairs_within(radius);
     let counts: usize = dv
         .par_iter_mut()
         .enumerate()
@@ -136,16 +137,13 @@ fn pair_pass(
             let mut s = Vec2::zeros();
             let mut c = 0;
             if kind[i] == ParticleKind::Fluid {
-                for k in nb.range(i) {
-                    let Some((rij, r)) = nb.within(i, k, radius) else {
-                        continue;
-                    };
-                    if r < radius && r > 0.0 {
-                        let (du, collided) = pair(v, i, nb.j[k] as usize, rij / r, r);
+                pairs.for_each(i, |j, rij, r| {
+                    if r > 0.0 {
+                        let (du, collided) = pair(v, i, j, rij / r, r);
                         s += du;
                         c += usize::from(collided);
                     }
-                }
+                });
             }
             *d = s;
             c

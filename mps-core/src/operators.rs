@@ -214,15 +214,12 @@ pub fn gradient_correction_into(
 /// subtraction): `d/n0 sum (phi_j - phi_i) r_ij w / r^2`. Exact for linear fields on the lattice.
 pub fn scalar_gradient_into(nb: &Neighbours, phi: &[Real], re: Real, n0: Real, out: &mut [Vec2]) {
     let c = D / n0;
+    let pairs = nb.pairs_within(re);
     out.par_iter_mut().enumerate().for_each(|(i, g)| {
         let mut s = Vec2::zeros();
-        for k in nb.range(i) {
-            let r = nb.dist(i, k);
-            if r < re {
-                let j = nb.j[k] as usize;
-                s += nb.r_ij(i, k) * ((phi[j] - phi[i]) * Standard::w(r, re) / (r * r));
-            }
-        }
+        pairs.for_each(i, |j, rij, r| {
+            s += rij * ((phi[j] - phi[i]) * Standard::w(r, re) / (r * r));
+        });
         *g = s * c;
     });
 }
@@ -237,16 +234,13 @@ pub fn velocity_gradient_into(
     out: &mut [Matrix2<Real>],
 ) {
     let c = D / n0;
+    let pairs = nb.pairs_within(re);
     out.par_iter_mut().enumerate().for_each(|(i, g)| {
         let mut s = Matrix2::zeros();
-        for k in nb.range(i) {
-            let r = nb.dist(i, k);
-            if r < re {
-                let j = nb.j[k] as usize;
-                let du = vel[j] - vel[i];
-                s += du * nb.r_ij(i, k).transpose() * (Standard::w(r, re) / (r * r));
-            }
-        }
+        pairs.for_each(i, |j, rij, r| {
+            let du = vel[j] - vel[i];
+            s += du * rij.transpose() * (Standard::w(r, re) / (r * r));
+        });
         *g = s * c;
     });
 }
@@ -268,14 +262,10 @@ pub fn laplacian_into(
     out: &mut [Real],
 ) {
     let c = 2.0 * D / (n0 * lambda);
+    let pairs = nb.pairs_within(re);
     out.par_iter_mut().enumerate().for_each(|(i, l)| {
         let mut s = 0.0;
-        for k in nb.range(i) {
-            let r = nb.dist(i, k);
-            if r < re {
-                s += (phi[nb.j[k] as usize] - phi[i]) * Standard::w(r, re);
-            }
-        }
+        pairs.for_each(i, |j, _, r| s += (phi[j] - phi[i]) * Standard::w(r, re));
         *l = s * c;
     });
 }
@@ -402,15 +392,12 @@ pub fn viscous_term_into(
 /// Standard divergence (guide 1.4) at every particle over all neighbours.
 pub fn divergence_into(nb: &Neighbours, vel: &[Vec2], re: Real, n0: Real, out: &mut [Real]) {
     let c = D / n0;
+    let pairs = nb.pairs_within(re);
     out.par_iter_mut().enumerate().for_each(|(i, dv)| {
         let mut s = 0.0;
-        for k in nb.range(i) {
-            let r = nb.dist(i, k);
-            if r < re {
-                let j = nb.j[k] as usize;
-                s += (vel[j] - vel[i]).dot(&nb.r_ij(i, k)) * Standard::w(r, re) / (r * r);
-            }
-        }
+        pairs.for_each(i, |j, rij, r| {
+            s += (vel[j] - vel[i]).dot(&rij) * Standard::w(r, re) / (r * r);
+        });
         *dv = s * c;
     });
 }
@@ -433,14 +420,14 @@ pub fn hs_divergence_into(nb: &Neighbours, vel: &[Vec2], re: Real, s_f: Real, ou
 /// Higher-order (HL) Laplacian, normalised: `(2d/s_f) sum (re/r^3) (phi_j - phi_i)`.
 pub fn hl_laplacian_into(nb: &Neighbours, phi: &[Real], re: Real, s_f: Real, out: &mut [Real]) {
     let c = 2.0 * D / s_f;
+    let pairs = nb.pairs_within(re);
     out.par_iter_mut().enumerate().for_each(|(i, l)| {
         let mut s = 0.0;
-        for k in nb.range(i) {
-            let r = nb.dist(i, k);
-            if r < re && r > 0.0 {
-                s += (phi[nb.j[k] as usize] - phi[i]) * re / (r * r * r);
+        pairs.for_each(i, |j, _, r| {
+            if r > 0.0 {
+                s += (phi[j] - phi[i]) * re / (r * r * r);
             }
-        }
+        });
         *l = s * c;
     });
 }

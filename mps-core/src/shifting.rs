@@ -103,29 +103,34 @@ pub fn shift_into(
         } => (coefficient, max_fraction * l0),
     };
     let c = D / n0_g;
-    let pairs = nb.pairs_within(re_g.max(re_normal));
+    // The gradient and the surface test read the pairs within `re_g`; the normal, over the
+    // wider radius, only particles at or next to the surface need, so only they visit those
+    // pairs. Each radius list holds its pairs in the order of the full list, so both sums
+    // have the bits of a single sweep over the larger radius.
+    let near_pairs = nb.pairs_within(re_g);
+    let wide_pairs = nb.pairs_within(re_normal);
     out.par_iter_mut().enumerate().for_each(|(i, dr)| {
         *dr = Vec2::zeros();
         if kind[i] != ParticleKind::Fluid {
             return;
         }
         let mut grad = Vec2::zeros();
-        let mut wide = Vec2::zeros();
         let mut near = surface[i];
-        // Pairs beyond both radii add nothing: visit the pairs of the larger one.
-        pairs.for_each(i, |j, rij, r| {
+        near_pairs.for_each(i, |j, rij, r| {
             if r <= 0.0 {
                 return;
             }
-            let e = rij / (r * r);
-            if r < re_g {
-                grad += e * Standard::w(r, re_g);
-                near |= kind[j] != ParticleKind::Dummy && surface[j];
-            }
-            if r < re_normal {
-                wide += e * Standard::w(r, re_normal);
-            }
+            grad += rij / (r * r) * Standard::w(r, re_g);
+            near |= kind[j] != ParticleKind::Dummy && surface[j];
         });
+        let mut wide = Vec2::zeros();
+        if near {
+            wide_pairs.for_each(i, |_, rij, r| {
+                if r > 0.0 {
+                    wide += rij / (r * r) * Standard::w(r, re_normal);
+                }
+            });
+        }
         let mut s = -a * l0 * l0 * c * grad;
         if near {
             let nn = wide.norm();

@@ -334,12 +334,15 @@ impl Neighbours {
         }
     }
 
-    /// The pairs within `re` (m): indexed if `re` was registered, else filtered.
+    /// The pairs within `re` (m), read from the smallest list that holds them: the list of
+    /// the smallest registered radius `>= re` (a list of a larger radius holds every pair
+    /// within a smaller one, in the same order), else the full list; filtered to `|r_ij| < re`.
     #[inline]
     pub fn pairs_within(&self, re: Real) -> PairsWithin<'_> {
         PairsWithin {
             nb: self,
-            list: self.radius_lists.iter().find(|l| l.re == re),
+            // Largest first: the last list whose radius covers `re` is the smallest.
+            list: self.radius_lists.iter().rfind(|l| l.re >= re),
             re,
         }
     }

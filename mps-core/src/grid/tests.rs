@@ -134,9 +134,12 @@ fn indexed_radius_pairs_are_the_filtered_pairs_bit_for_bit() {
     };
     let mut s = 5u64;
     for step in 0..12 {
-        for re in [2.1, 2.6] {
+        // 1.5 and 2.0 are not registered: they read the list of 2.1, the smallest that
+        // covers them; 2.4 reads that of 2.6.
+        for re in [1.5, 2.0, 2.1, 2.4, 2.6] {
             let indexed = nb.pairs_within(re);
-            assert!(indexed.list.is_some());
+            let covering = if re <= 2.1 { 2.1 } else { 2.6 };
+            assert_eq!(indexed.list.map(|l| l.re), Some(covering), "re {re}");
             let filtered = PairsWithin {
                 list: None,
                 ..indexed
@@ -153,8 +156,8 @@ fn indexed_radius_pairs_are_the_filtered_pairs_bit_for_bit() {
         }
         nb.update(&pos);
     }
-    // An unregistered radius is filtered.
-    assert!(nb.pairs_within(1.5).list.is_none());
+    // A radius above every registered one reads the full list, filtered.
+    assert!(nb.pairs_within(2.8).list.is_none());
 }
 
 #[test]

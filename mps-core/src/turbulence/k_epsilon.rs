@@ -188,6 +188,7 @@ impl KEpsilon {
             return;
         }
         let (nb, kind, vel, l0) = (ctx.neighbours, ctx.kind, ctx.vel, ctx.l0);
+        let pairs = nb.pairs_within(1.5 * l0);
         self.y_wall
             .par_iter_mut()
             .zip(self.u_wall.par_iter_mut())
@@ -196,20 +197,19 @@ impl KEpsilon {
                 if kind[i] != ParticleKind::Fluid {
                     return;
                 }
-                let mut best = (1.5 * l0, usize::MAX);
-                for k in nb.range(i) {
-                    let j = nb.j[k] as usize;
-                    if kind[j].is_solid() && nb.dist(i, k) < best.0 {
-                        best = (nb.dist(i, k), k);
+                // The nearest solid neighbour closer than 1.5 l0 (the first in list order on a
+                // tie).
+                let mut best = (1.5 * l0, None);
+                pairs.for_each(i, |j, rij, r| {
+                    if kind[j].is_solid() && r < best.0 {
+                        best = (r, Some((j, rij)));
                     }
-                }
-                if best.1 == usize::MAX {
+                });
+                let Some((j, rij)) = best.1 else {
                     return;
-                }
-                let k = best.1;
-                let j = nb.j[k] as usize;
+                };
                 // r_ij points from i to the wall particle; the wall normal points back into the fluid.
-                let n = -nb.r_ij(i, k) / nb.dist(i, k);
+                let n = -rij / best.0;
                 let rel = vel[i] - vel[j];
                 *u = (rel - n * rel.dot(&n)).norm();
                 *y = (best.0 - 0.5 * l0).max(0.25 * l0);
@@ -249,6 +249,7 @@ impl TurbulenceClosure for KEpsilon {
         let (nb, kind, nu) = (ctx.neighbours, ctx.kind, ctx.nu);
         let (sk, se) = (self.sigma_k, self.sigma_eps);
         let (kv, ev, nt) = (&self.k, &self.eps, &nu_t);
+        let pairs = nb.pairs_within(re);
         self.diff_k.resize(np, 0.0);
         self.diff_eps.resize(np, 0.0);
         self.diff_k
@@ -259,15 +260,13 @@ impl TurbulenceClosure for KEpsilon {
                 let (mut sk_sum, mut se_sum) = (0.0, 0.0);
                 if kind[i] == ParticleKind::Fluid {
                     let (dki, dei) = (nu + nt[i] / sk, nu + nt[i] / se);
-                    for q in nb.range(i) {
-                        let r = nb.dist(i, q);
-                        let j = nb.j[q] as usize;
-                        if r < re && kind[j] == ParticleKind::Fluid {
+                    pairs.for_each(i, |j, _, r| {
+                        if kind[j] == ParticleKind::Fluid {
                             let w = Standard::w(r, re);
                             sk_sum += harmonic_mean(dki, nu + nt[j] / sk) * (kv[j] - kv[i]) * w;
                             se_sum += harmonic_mean(dei, nu + nt[j] / se) * (ev[j] - ev[i]) * w;
                         }
-                    }
+                    });
                 }
                 *dk = c * sk_sum;
                 *de = c * se_sum;
