@@ -3,8 +3,9 @@
 //! metric.
 
 use mps_cases::landslide::{
-    eta_self_convergence, load_reference, method_a_crossing, method_a_lattice_offset, motion_law, profile_name,
-    Landslide, LandslideProbe, Layout, ReferenceError, DEPTH, PROFILE_TIMES, WEDGE_LEG,
+    eta_self_convergence, load_reference, method_a_crossing, method_a_lattice_offset, motion_law,
+    profile_name, Landslide, LandslideProbe, Layout, ReferenceError, DEPTH, PROFILE_TIMES,
+    WEDGE_LEG,
 };
 use mps_cases::probes::ProbeTable;
 use mps_cases::{run_case, Case, RunOptions};
@@ -154,7 +155,9 @@ fn method_a_crossing_naive(pts: &[Vec2], x: f64, re: f64, level: f64, l0: f64) -
     };
     let (lo, hi) = pts
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.y), b.max(p.y)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.y), b.max(p.y))
+        });
     let mut y = hi + re;
     while y > lo - re {
         let y_next = y - l0 / 8.0;
@@ -185,17 +188,27 @@ fn method_a_window_equals_the_sum_over_every_point() {
     let re = 2.1 * l0;
     let mut state = 0x9e37_79b9_7f4a_7c15_u64;
     let mut rnd = || {
-        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
     };
     let n0 = 6.0; // a level of the order of the lattice's n0 at 2.1 l0
     let mut checked = 0;
-    for (rows, droplet, level) in [(5, false, n0), (40, true, n0), (80, false, 0.5 * n0), (2, true, 1e3)] {
+    for (rows, droplet, level) in [
+        (5, false, n0),
+        (40, true, n0),
+        (80, false, 0.5 * n0),
+        (2, true, 1e3),
+    ] {
         let mut pts = Vec::new();
         for i in -4..=4 {
             for j in 0..rows {
                 let jit = if (i + j) % 3 == 0 { 0.0 } else { 0.2 * l0 };
-                pts.push(Vec2::new(i as f64 * l0 + jit * rnd(), j as f64 * l0 + jit * rnd()));
+                pts.push(Vec2::new(
+                    i as f64 * l0 + jit * rnd(),
+                    j as f64 * l0 + jit * rnd(),
+                ));
             }
         }
         if droplet {
@@ -204,7 +217,11 @@ fn method_a_window_equals_the_sum_over_every_point() {
         let pts: Vec<Vec2> = pts.into_iter().filter(|p| p.x.abs() < re).collect();
         let naive = method_a_crossing_naive(&pts, 0.0, re, level, l0);
         let fast = method_a_crossing(&pts, 0.0, re, level, l0);
-        assert_eq!(naive.map(f64::to_bits), fast.map(f64::to_bits), "rows {rows}");
+        assert_eq!(
+            naive.map(f64::to_bits),
+            fast.map(f64::to_bits),
+            "rows {rows}"
+        );
         checked += naive.is_some() as usize;
     }
     // Three of the four columns cross the level (the 1e3 one cannot): the comparison is not

@@ -24,15 +24,14 @@ use crate::free_surface::SurfaceTest;
 use crate::grid::Neighbours;
 use crate::math::{Real, Vec2};
 use crate::operators::{
-    gradient_correction_into, min_pressure_into, number_density_into, number_density_pair_into,
-    pressure_gradient_ext_into, GradientForm, WallViscosity,
+    corrected_pressure_gradient_into, min_pressure_into, number_density_into,
+    number_density_pair_into, pressure_gradient_ext_into, GradientForm, WallViscosity,
 };
 use crate::params::SolverParams;
 use crate::particles::ParticleKind;
 use crate::ppe::{DensityKernel, WallSurface};
 use crate::shifting::ShiftingSpec;
 use crate::weight::{LatticeSums, Reference, WendlandC2};
-use nalgebra::Matrix2;
 
 /// The model of every family the step calls, selected from the parameters.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -178,7 +177,6 @@ pub struct PressureGradient {
 #[derive(Default)]
 pub struct GradientScratch {
     p_hat: Vec<Real>,
-    corr: Vec<Matrix2<Real>>,
 }
 
 impl PressureGradient {
@@ -199,7 +197,12 @@ impl PressureGradient {
         if self.form != GradientForm::Difference {
             min_pressure_into(nb, kind, pressure, re_g, &mut scratch.p_hat);
         }
-        pressure_gradient_ext_into(
+        let gradient = if self.corrective {
+            corrected_pressure_gradient_into
+        } else {
+            pressure_gradient_ext_into
+        };
+        gradient(
             nb,
             kind,
             pressure,
@@ -210,13 +213,6 @@ impl PressureGradient {
             self.with_dummies,
             out,
         );
-        if self.corrective {
-            scratch.corr.resize(np, Matrix2::identity());
-            gradient_correction_into(nb, kind, re_g, n0_g, self.with_dummies, &mut scratch.corr);
-            for (g, m) in out.iter_mut().zip(&scratch.corr) {
-                *g = m * *g;
-            }
-        }
     }
 }
 

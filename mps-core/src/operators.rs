@@ -210,6 +210,55 @@ pub fn gradient_correction_into(
     });
 }
 
+/// [`pressure_gradient_ext_into`] followed by the corrective matrix of
+/// [`gradient_correction_into`] (`out_i = M_i <grad P>_i`) in one pass over the pairs: each
+/// sum keeps its own terms in pair order, so the result has the bits of the two passes and
+/// the product (test `corrected_gradient_in_one_pass_equals_the_two_passes`).
+#[allow(clippy::too_many_arguments)]
+pub fn corrected_pressure_gradient_into(
+    nb: &Neighbours,
+    kind: &[ParticleKind],
+    pressure: &[Real],
+    p_hat: &[Real],
+    re: Real,
+    n0: Real,
+    form: GradientForm,
+    with_dummies: bool,
+    out: &mut [Vec2],
+) {
+    let c = D / n0;
+    let pairs = nb.pairs_within(re);
+    out.par_iter_mut().enumerate().for_each(|(i, g)| {
+        let mut s = Vec2::zeros();
+        let mut m = Matrix2::identity();
+        if kind[i] == ParticleKind::Fluid {
+            let mut cm = Matrix2::zeros();
+            pairs.for_each(i, |j, rij, r| {
+                if with_dummies || kind[j] != ParticleKind::Dummy {
+                    let b = match form {
+                        GradientForm::Standard => pressure[j] - p_hat[i],
+                        GradientForm::Cmps => (pressure[i] + pressure[j]) - (p_hat[i] + p_hat[j]),
+                        GradientForm::PaperEq6 => (pressure[i] + pressure[j]) - 2.0 * p_hat[i],
+                        GradientForm::Difference => pressure[j] - pressure[i],
+                    };
+                    let w = Standard::w(r, re);
+                    s += rij * (b * w / (r * r));
+                    if r > 0.0 {
+                        cm += rij * rij.transpose() * (w / (r * r));
+                    }
+                }
+            });
+            let cm = cm * (D / n0);
+            if cm.determinant() > 1e-3 {
+                if let Some(inv) = cm.try_inverse() {
+                    m = inv;
+                }
+            }
+        }
+        *g = m * (s * c);
+    });
+}
+
 /// Standard gradient of a scalar field at every particle over all neighbours (no minimum
 /// subtraction): `d/n0 sum (phi_j - phi_i) r_ij w / r^2`. Exact for linear fields on the lattice.
 pub fn scalar_gradient_into(nb: &Neighbours, phi: &[Real], re: Real, n0: Real, out: &mut [Vec2]) {
@@ -728,6 +777,66 @@ mod tests {
             total6.norm() > 1e-6 * scale,
             "the Eq. 6 form does not conserve momentum"
         );
+    }
+
+    #[test]
+    fn corrected_gradient_in_one_pass_equals_the_two_passes() {
+        // The naive twin: the gradient pass, the corrective-matrix pass, then the product.
+        // Jittered fluid with wall and dummy rows, a coincident pair (r = 0) and an isolated
+        // particle (singular matrix, identity fallback); every form, with and without the
+        // dummies: the same bits.
+        let l0 = 1.0;
+        let mut g = crate::math::Lcg(11);
+        let mut rnd = || g.next_f64() - 0.5;
+        let (mut pos, mut kind) = (Vec::new(), Vec::new());
+        for iy in 0..10 {
+            for ix in 0..10 {
+                pos.push(Vec2::new(
+                    ix as Real + 0.3 * rnd(),
+                    iy as Real + 0.3 * rnd(),
+                ));
+                kind.push(match iy {
+                    0 => ParticleKind::Dummy,
+                    1 => ParticleKind::Wall,
+                    _ => ParticleKind::Fluid,
+                });
+            }
+        }
+        pos.push(pos[55]);
+        kind.push(ParticleKind::Fluid);
+        pos.push(Vec2::new(40.0, 40.0));
+        kind.push(ParticleKind::Fluid);
+        let p: Vec<Real> = (0..pos.len()).map(|_| 100.0 * rnd()).collect();
+        let mut nb = Neighbours::new(2.1 * l0, 0.0);
+        nb.rebuild(&pos);
+        let mut phat = vec![0.0; pos.len()];
+        min_pressure_into(&nb, &kind, &p, 2.1, &mut phat);
+        let n = pos.len();
+        for form in [
+            GradientForm::Standard,
+            GradientForm::Cmps,
+            GradientForm::PaperEq6,
+            GradientForm::Difference,
+        ] {
+            for dummies in [false, true] {
+                let (mut two, mut corr) = (vec![Vec2::zeros(); n], vec![Matrix2::zeros(); n]);
+                pressure_gradient_ext_into(
+                    &nb, &kind, &p, &phat, 2.1, 6.5, form, dummies, &mut two,
+                );
+                gradient_correction_into(&nb, &kind, 2.1, 6.5, dummies, &mut corr);
+                for (g, m) in two.iter_mut().zip(&corr) {
+                    *g = m * *g;
+                }
+                let mut one = vec![Vec2::zeros(); n];
+                corrected_pressure_gradient_into(
+                    &nb, &kind, &p, &phat, 2.1, 6.5, form, dummies, &mut one,
+                );
+                let bits = |v: &[Vec2]| -> Vec<(u64, u64)> {
+                    v.iter().map(|g| (g.x.to_bits(), g.y.to_bits())).collect()
+                };
+                assert_eq!(bits(&one), bits(&two), "{form:?}, dummies {dummies}");
+            }
+        }
     }
 
     /// Below a free surface the neighbourhood is one-sided. With the corrective matrix, the
