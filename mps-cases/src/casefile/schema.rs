@@ -5,7 +5,7 @@
 //! enums, which loses the field path and the source position of errors inside them; with a
 //! flat table every type error names its exact path (`fluid[1].vertices[2]`) and line, and
 //! fields that do not apply to the chosen kind are rejected by the semantic checks
-//! (`build.rs`) with the same precision.
+//! (the `build` module) with the same precision.
 
 use serde::de::{self, MapAccess, Visitor};
 use serde::{Deserialize, Deserializer};
