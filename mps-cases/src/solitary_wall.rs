@@ -93,7 +93,7 @@
 
 use crate::casefile::{self, CaseFile};
 use crate::geometry::{solid_layers, Tank};
-pub use crate::measure::{connected_fluid, surface_bins};
+pub use crate::measure::{celerity_fit, connected_fluid, crest_fit, surface_bins};
 use crate::probes::{Probe, ProbeTable};
 use crate::solitary::{
     fill_solitary, hydrostatic_pressure_columns, SolitaryVelocity, SolitaryWave,
@@ -338,118 +338,6 @@ impl Case for SolitaryWallSweep {
             })
             .collect()
     }
-}
-
-/// Least-squares slope (m/s) of the crest position `xc` over time `time` in the celerity
-/// window: from the first sample with `xc >= lo` to the last before the first with `xc > hi`
-/// (m). Returns `(c, first, last)` (sample indices), or `None` with fewer than 6 samples.
-pub fn celerity_fit(
-    time: &[Real],
-    xc: &[Real],
-    lo: Real,
-    hi: Real,
-) -> Option<(Real, usize, usize)> {
-    let a = xc.iter().position(|&x| x >= lo)?;
-    let b = xc.iter().position(|&x| x > hi)?.checked_sub(1)?;
-    if b <= a + 4 || b >= time.len() {
-        return None;
-    }
-    let ts = &time[a..=b];
-    let xs = &xc[a..=b];
-    let n = ts.len() as Real;
-    let tm = ts.iter().sum::<Real>() / n;
-    let xm = xs.iter().sum::<Real>() / n;
-    let sxy: Real = ts.iter().zip(xs).map(|(t, x)| (t - tm) * (x - xm)).sum();
-    let sxx: Real = ts.iter().map(|t| (t - tm) * (t - tm)).sum();
-    Some((sxy / sxx, a, b))
-}
-
-/// Solves the 3x3 system `m x = v` by Gaussian elimination with partial pivoting.
-fn solve3(mut m: [[Real; 3]; 3], mut v: [Real; 3]) -> Option<[Real; 3]> {
-    for c in 0..3 {
-        let piv = (c..3).max_by(|&a, &b| m[a][c].abs().total_cmp(&m[b][c].abs()))?;
-        if m[piv][c].abs() < 1e-300 {
-            return None;
-        }
-        m.swap(c, piv);
-        v.swap(c, piv);
-        for r in c + 1..3 {
-            let f = m[r][c] / m[c][c];
-            for k in c..3 {
-                m[r][k] -= f * m[c][k];
-            }
-            v[r] -= f * v[c];
-        }
-    }
-    let mut x = [0.0; 3];
-    for r in (0..3).rev() {
-        let s: Real = (r + 1..3).map(|k| m[r][k] * x[k]).sum();
-        x[r] = (v[r] - s) / m[r][r];
-    }
-    Some(x)
-}
-
-/// Least-squares parabola `e(s) = c0 + c1 s + c2 s^2` through the finite samples `top[b]` at
-/// `x_b = (b + 1/2) l0` within `half_width` of `centre`; returns the vertex `(s, e)` relative
-/// to `centre`, or `None` (fewer than 5 samples, not concave, vertex outside the window).
-fn parabola_vertex(top: &[Real], l0: Real, centre: Real, half_width: Real) -> Option<(Real, Real)> {
-    let mut m = [[0.0 as Real; 3]; 3];
-    let mut v = [0.0 as Real; 3];
-    let mut used = 0;
-    for (b, &e) in top.iter().enumerate() {
-        let x = (b as Real + 0.5) * l0;
-        let s = x - centre;
-        if e.is_finite() && s.abs() <= half_width {
-            let phi = [1.0, s, s * s];
-            for r in 0..3 {
-                v[r] += phi[r] * e;
-                for c in 0..3 {
-                    m[r][c] += phi[r] * phi[c];
-                }
-            }
-            used += 1;
-        }
-    }
-    if used < 5 {
-        return None;
-    }
-    let [c0, c1, c2] = solve3(m, v)?;
-    let s = -c1 / (2.0 * c2);
-    if !(c2 < 0.0 && s.abs() <= half_width) {
-        return None;
-    }
-    Some((s, c0 + c1 * s + c2 * s * s))
-}
-
-/// Crest position and height `(x_crest, eta_crest)` (m) from the surface bins `top[b]`
-/// (elevation above still water of bin `[b l0, (b+1) l0)`, NaN when empty; see the module doc).
-///
-/// Start: the highest bin whose centre lies left of `x_search` (m; `L - CREST_SEARCH_GAP` in
-/// the tank, so the water piled up at the wall by the reflected front is not the crest); then a
-/// least-squares parabola through the bins within `half_width` of the estimate, recentred on
-/// its vertex until it stops moving (a window off-centre on the stepped profile pulls the
-/// vertex toward the window centre).
-pub fn crest_fit(top: &[Real], l0: Real, half_width: Real, x_search: Real) -> (Real, Real) {
-    let bmax = (0..top.len())
-        .filter(|&b| top[b].is_finite() && (b as Real + 0.5) * l0 <= x_search)
-        .max_by(|&a, &b| top[a].total_cmp(&top[b]).then(b.cmp(&a)));
-    let Some(bm) = bmax else {
-        return (Real::NAN, Real::NAN);
-    };
-    let (mut xc, mut emax) = ((bm as Real + 0.5) * l0, top[bm]);
-    let mut centre = xc;
-    for _ in 0..4 {
-        let Some((s, e)) = parabola_vertex(top, l0, centre, half_width) else {
-            break;
-        };
-        centre += s;
-        xc = centre;
-        emax = e;
-        if s.abs() < 1e-3 * l0 {
-            break;
-        }
-    }
-    (xc, emax)
 }
 
 /// Wall contact elevation and crest tracking; tables `runup` (t [s], z_contact [m],
