@@ -215,3 +215,47 @@ fn crest_fit_recovers_a_translating_sech2_crest() {
     // Slope of positions each within l0/10: over >= 0.06 s the speed is within ~1%.
     assert!((cf / c - 1.0).abs() < 0.01, "{cf} vs {c}");
 }
+
+#[test]
+fn connected_fluid_reuse_equals_a_fresh_fill() {
+    // The memo of the last fill must never return a stale answer: after two steps (the state
+    // changes), after a droplet is placed far above the water (the same particle count, one
+    // position changed), and between two simulations, the cached result equals the fresh
+    // fill; the droplet is not connected while the water below it is.
+    use mps_cases::measure::{connected_fluid, connected_fluid_uncached};
+    let case = member(0.40, SolitaryVelocity::Consistent);
+    let scene = case.build(0.5).expect("scene");
+    let mut a = Simulation::new(scene.particles.clone(), scene.params.clone()).expect("sim");
+    let b = Simulation::new(scene.particles, scene.params).expect("sim");
+    assert_eq!(connected_fluid(&a), connected_fluid_uncached(&a));
+    assert_eq!(connected_fluid(&a), connected_fluid_uncached(&a), "a reuse");
+    for _ in 0..2 {
+        a.step().expect("step");
+    }
+    assert_eq!(
+        connected_fluid(&a),
+        connected_fluid_uncached(&a),
+        "after steps"
+    );
+    let fluid = (0..a.particles.len())
+        .rev()
+        .find(|&i| a.particles.kind[i] == mps_core::ParticleKind::Fluid)
+        .expect("fluid");
+    a.particles.pos[fluid].y += 10.0;
+    let ok = connected_fluid(&a);
+    assert_eq!(
+        ok,
+        connected_fluid_uncached(&a),
+        "after moving one particle"
+    );
+    assert!(
+        !ok[fluid],
+        "a droplet 10 m above the water is not connected"
+    );
+    assert!(ok.iter().filter(|&&c| c).count() > 100, "the water body is");
+    assert_eq!(
+        connected_fluid(&b),
+        connected_fluid_uncached(&b),
+        "another simulation"
+    );
+}
