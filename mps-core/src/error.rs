@@ -15,7 +15,8 @@ pub enum MpsError {
         /// Name of the field.
         field: &'static str,
     },
-    /// A particle left the computational domain (usually a leak through a wall).
+    /// A fluid particle left the computational domain (a droplet or a leak through a wall)
+    /// under `DomainExit::Stop`, or was outside it at the start.
     #[error("particle {particle} left the domain at step {step} (x = {x:.4} m, y = {y:.4} m)")]
     ParticleEscaped {
         /// Step number.
@@ -26,6 +27,14 @@ pub enum MpsError {
         x: Real,
         /// y position (m).
         y: Real,
+    },
+    /// Every fluid particle has left the domain and been removed.
+    #[error("every fluid particle has left the domain by step {step} ({removed} removed)")]
+    NoFluidLeft {
+        /// Step number.
+        step: u64,
+        /// Particles removed in all.
+        removed: usize,
     },
     /// The pressure Poisson equation was not solved to tolerance.
     #[error("pressure Poisson equation not converged at step {step}: {iterations} iterations, relative residual {residual:.3e}")]

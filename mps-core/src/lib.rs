@@ -12,7 +12,8 @@
 //!    ([`turbulence`], Eqs. 10-20);
 //! 5. projection step: explicit viscosity + gravity, collision, free surface (Eq. 28),
 //!    implicit PPE (Eq. 24, sign corrected), pressure correction ([`step`], [`ppe`]);
-//! 6. wall and dummy particles, moving bodies ([`boundary`], [`body`]);
+//! 6. wall and dummy particles, moving bodies ([`boundary`], [`body`]); fluid particles
+//!    leaving the domain removed and counted, or fatal ([`domain`]);
 //! 7. output and restart: ParaView `.vtu`/`.pvd` and CSV snapshots, checkpoints ([`io`]).
 //!
 //! References: Koshizuka & Oka (1996) Nucl. Sci. Eng. 123:421; Khayyer & Gotoh (2008)
@@ -23,6 +24,7 @@ pub mod body;
 pub mod boundary;
 pub mod clock;
 pub mod collision;
+pub mod domain;
 pub mod error;
 pub mod free_surface;
 pub mod grid;

@@ -147,10 +147,27 @@ pub struct SolverParams {
     pub closure: ClosureSpec,
     /// Verlet skin of the neighbour list as a multiple of `l0`.
     pub skin: Real,
-    /// Lower-left corner of the domain (m); a fluid particle outside is an error.
+    /// Lower-left corner of the domain (m); what happens to a fluid particle that leaves it
+    /// is [`SolverParams::domain_exit`] (outside at the start is always an error).
     pub domain_min: Vec2,
     /// Upper-right corner of the domain (m).
     pub domain_max: Vec2,
+    /// What a fluid particle leaving the domain during the run does: removed and counted
+    /// (default) or the end of the run.
+    pub domain_exit: DomainExit,
+}
+
+/// What happens to a fluid particle that leaves the domain during a run (a splash droplet
+/// thrown over a wall, or a leak).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum DomainExit {
+    /// The particle is removed at the end of the step that took it out, and counted
+    /// ([`crate::domain::Escapes`]): the fluid mass shrinks by one particle's share, and the
+    /// count is reported.
+    #[default]
+    Remove,
+    /// The run stops with [`MpsError::ParticleEscaped`].
+    Stop,
 }
 
 impl Default for SolverParams {
@@ -177,6 +194,7 @@ impl Default for SolverParams {
             skin: 0.3,
             domain_min: Vec2::new(-1e3, -1e3),
             domain_max: Vec2::new(1e3, 1e3),
+            domain_exit: DomainExit::Remove,
         };
         OperatorVariant::HigherOrder.apply(&mut p);
         p

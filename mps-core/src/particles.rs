@@ -142,6 +142,30 @@ impl ParticleSet {
         );
     }
 
+    /// Keeps only the particles `keep` (indices, ascending), in that order: new particle `k`
+    /// is old particle `keep[k]`. Every field follows.
+    pub fn select(&mut self, keep: &[u32]) {
+        fn apply<T: Copy>(v: &mut Vec<T>, keep: &[u32]) {
+            *v = keep.iter().map(|&k| v[k as usize]).collect();
+        }
+        debug_assert!(keep.windows(2).all(|w| w[0] < w[1]), "ascending indices");
+        assert!(
+            keep.last().is_none_or(|&k| (k as usize) < self.len()),
+            "selection index out of range"
+        );
+        apply(&mut self.pos, keep);
+        apply(&mut self.vel, keep);
+        apply(&mut self.pressure, keep);
+        apply(&mut self.n, keep);
+        apply(&mut self.kind, keep);
+        apply(&mut self.surface, keep);
+        apply(&mut self.nu_t, keep);
+        apply(&mut self.body, keep);
+        apply(&mut self.wall_normal, keep);
+        apply(&mut self.wall_dist, keep);
+        self.check_lengths();
+    }
+
     /// Reorders every field so that new particle `k` is old particle `perm[k]`.
     pub fn permute(&mut self, perm: &[u32]) {
         fn apply<T: Copy>(v: &mut Vec<T>, perm: &[u32]) {

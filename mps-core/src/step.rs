@@ -18,7 +18,7 @@
 //! | pressure gradient | `pressure_gradient` | ghost pressures (`crate::boundary`), Eq. 6 family ([`crate::models::PressureGradient`]) |
 //! | correction | `correction` | Eqs. 25-27: `u = u* - dt/rho grad P`, `r = r* + dt (u - u*)` |
 //! | shifting | `shifting` | stabiliser (`crate::shifting`) |
-//! | checks | `advance_and_check` | clock, NaN and escaped particles |
+//! | checks | `advance_and_check` | clock, NaN, fluid outside the domain removed or fatal (`crate::domain`) |
 //!
 //! Every model choice is made by the family types of [`crate::models`], selected from the
 //! parameters in one place ([`StepModels::select`]); the step body has no model switch.
@@ -26,6 +26,7 @@
 use crate::body::RigidBody;
 use crate::clock::DtLimit;
 use crate::collision::{collide, CollisionFields};
+use crate::domain::Escapes;
 use crate::error::MpsError;
 use crate::grid::Neighbours;
 use crate::math::{Real, Vec2};
@@ -41,7 +42,7 @@ use crate::weight::{Reference, Standard};
 use nalgebra::Matrix2;
 use std::time::Instant;
 
-pub use crate::params::{OperatorVariant, SolverParams};
+pub use crate::params::{DomainExit, OperatorVariant, SolverParams};
 
 /// Wall-clock time of each stage of the last step (s).
 #[derive(Clone, Copy, Debug, Default)]
@@ -223,6 +224,8 @@ pub struct Simulation {
     pub last: StepReport,
     /// Stage times summed over every step so far (s).
     pub times: StageTimes,
+    /// Fluid particles removed for leaving the domain ([`crate::domain`]).
+    pub escapes: Escapes,
     scratch: StepScratch,
 }
 
@@ -250,10 +253,13 @@ impl Simulation {
             steps: 0,
             last: StepReport::default(),
             times: StageTimes::default(),
+            escapes: Escapes::default(),
             scratch: StepScratch::default(),
             params,
         };
-        sim.check_state()?;
+        // A fluid particle outside the domain at the start is an input error, whatever
+        // `domain_exit` says.
+        sim.check_state(DomainExit::Stop)?;
         // Every operator radius is indexed (`crate::grid`, radius lists).
         for re in [
             sim.reference.number_density.re,
@@ -278,6 +284,12 @@ impl Simulation {
         let re_n = self.reference.number_density.re;
         number_density_into(&self.neighbours, re_n, &mut self.particles.n);
         self.free_surface(&StepModels::select(&self.params));
+    }
+
+    /// Drops the per-step buffers (they are rebuilt at the next step, as after a checkpoint
+    /// load); used when the particle count changes.
+    pub(crate) fn clear_scratch(&mut self) {
+        self.scratch = StepScratch::default();
     }
 
     /// Adds a moving body.
@@ -614,53 +626,6 @@ impl Simulation {
         for (x, s) in p.pos.iter_mut().zip(&sc.shift) {
             *x += s;
         }
-    }
-
-    /// Advances the clock by `dt` and checks the new state.
-    fn advance_and_check(&mut self, dt: Real) -> Result<(), MpsError> {
-        self.t += dt;
-        self.steps += 1;
-        self.check_state()
-    }
-
-    fn check_state(&self) -> Result<(), MpsError> {
-        let p = &self.particles;
-        for i in 0..p.len() {
-            if !(p.pos[i].x.is_finite() && p.pos[i].y.is_finite()) {
-                return Err(MpsError::NonFinite {
-                    step: self.steps,
-                    particle: i,
-                    field: "position",
-                });
-            }
-            if !(p.vel[i].x.is_finite() && p.vel[i].y.is_finite()) {
-                return Err(MpsError::NonFinite {
-                    step: self.steps,
-                    particle: i,
-                    field: "velocity",
-                });
-            }
-            if !p.pressure[i].is_finite() {
-                return Err(MpsError::NonFinite {
-                    step: self.steps,
-                    particle: i,
-                    field: "pressure",
-                });
-            }
-            if p.kind[i] == ParticleKind::Fluid {
-                let (lo, hi) = (self.params.domain_min, self.params.domain_max);
-                let r = p.pos[i];
-                if r.x < lo.x || r.y < lo.y || r.x > hi.x || r.y > hi.y {
-                    return Err(MpsError::ParticleEscaped {
-                        step: self.steps,
-                        particle: i,
-                        x: r.x,
-                        y: r.y,
-                    });
-                }
-            }
-        }
-        Ok(())
     }
 
     fn max_fluid_speed(&self) -> Real {

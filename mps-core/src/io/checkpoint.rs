@@ -23,7 +23,11 @@
 //! * the **AMG hierarchy's source** while the hierarchy may serve the next solve
 //!   ([`crate::linalg::AmgParams::reuse`]): the unknowns of the last PPE (particle of each)
 //!   and the filtered finest operator the hierarchy was built from, from which the same
-//!   hierarchy is rebuilt on load (format version 2; empty when no hierarchy is live).
+//!   hierarchy is rebuilt on load (empty when no hierarchy is live);
+//! * the fluid particles removed for leaving the domain ([`crate::domain::Escapes`]: their
+//!   indices in the initial particle set and the time and step of the first removal). On
+//!   load they are removed from the freshly built scene first, which brings its particle
+//!   arrays, bodies and closure to the stored count (format version 3).
 //!
 //! Moving bodies need no state: their motion is a function of time (`body.rs`). The time step
 //! needs no memory beyond `max_nu_t` (`clock.rs`). There is no random number generator.
@@ -37,7 +41,7 @@
 //! 24  8  FNV-1a 64 checksum of the payload (u64)
 //! 32  .. payload: case key, run fingerprint, t, steps, last-step values, particle arrays,
 //!        closure name and state arrays, Verlet build positions, AMG reuse state,
-//!        caller sections
+//!        removed particles, caller sections
 //! ```
 //! Strings and arrays are length-prefixed (u64). Reals are stored as their IEEE-754 bits.
 //! A wrong magic, version, length or checksum, or a payload that does not decode, is a typed
@@ -45,7 +49,9 @@
 //! variant and resolution) and the *run fingerprint* (FNV-1a of the solver parameters, the
 //! body motions and the particle kinds) must both match the run that loads the file.
 
+pub use super::codec::{fnv1a, DecodeError, Decoder, Encoder};
 use super::{write_atomic, IoError};
+use crate::domain::Escapes;
 use crate::linalg::{AmgReuseState, CsrMatrix};
 use crate::math::{Real, Vec2};
 use crate::particles::ParticleKind;
@@ -56,193 +62,8 @@ use std::path::{Path, PathBuf};
 /// The magic bytes that open every checkpoint.
 pub const MAGIC: [u8; 8] = *b"MPSCKPT\0";
 /// The checkpoint format version this build writes and reads.
-pub const VERSION: u32 = 2;
+pub const VERSION: u32 = 3;
 const HEADER_LEN: usize = 32;
-
-/// A payload that does not decode.
-#[derive(thiserror::Error, Debug, Clone, PartialEq)]
-#[error("{what} at byte {at} of the payload")]
-pub struct DecodeError {
-    /// Byte offset in the payload.
-    pub at: usize,
-    /// What went wrong.
-    pub what: String,
-}
-
-/// FNV-1a 64-bit hash (Fowler, Noll & Vo), used as checksum and fingerprint: fast, no
-/// dependency, and ample against accidental corruption (not against tampering).
-pub fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
-}
-
-/// Little-endian binary writer for checkpoint payloads (also used by callers for their
-/// own sections, e.g. probe state).
-#[derive(Default, Debug)]
-pub struct Encoder {
-    buf: Vec<u8>,
-}
-
-impl Encoder {
-    /// An empty encoder.
-    pub fn new() -> Self {
-        Self::default()
-    }
-    /// The bytes written so far.
-    pub fn into_bytes(self) -> Vec<u8> {
-        self.buf
-    }
-    /// One byte.
-    pub fn u8(&mut self, v: u8) {
-        self.buf.push(v);
-    }
-    /// A boolean as one byte.
-    pub fn bool(&mut self, v: bool) {
-        self.buf.push(v as u8);
-    }
-    /// A `u32`.
-    pub fn u32(&mut self, v: u32) {
-        self.buf.extend_from_slice(&v.to_le_bytes());
-    }
-    /// A `u64`.
-    pub fn u64(&mut self, v: u64) {
-        self.buf.extend_from_slice(&v.to_le_bytes());
-    }
-    /// A real, as its exact bits.
-    pub fn f64(&mut self, v: Real) {
-        self.buf.extend_from_slice(&v.to_le_bytes());
-    }
-    /// A length-prefixed UTF-8 string.
-    pub fn str(&mut self, s: &str) {
-        self.bytes(s.as_bytes());
-    }
-    /// Length-prefixed bytes.
-    pub fn bytes(&mut self, b: &[u8]) {
-        self.u64(b.len() as u64);
-        self.buf.extend_from_slice(b);
-    }
-    /// A length-prefixed array of reals.
-    pub fn f64s(&mut self, v: &[Real]) {
-        self.u64(v.len() as u64);
-        v.iter().for_each(|&x| self.f64(x));
-    }
-    /// A length-prefixed array of 2-D vectors.
-    pub fn vec2s(&mut self, v: &[Vec2]) {
-        self.u64(v.len() as u64);
-        for r in v {
-            self.f64(r.x);
-            self.f64(r.y);
-        }
-    }
-    /// An optional real (`None` as a flag byte).
-    pub fn opt_f64(&mut self, v: Option<Real>) {
-        self.bool(v.is_some());
-        self.f64(v.unwrap_or(0.0));
-    }
-}
-
-/// Reader matching [`Encoder`]; every read checks the remaining length.
-#[derive(Debug)]
-pub struct Decoder<'a> {
-    buf: &'a [u8],
-    at: usize,
-}
-
-impl<'a> Decoder<'a> {
-    /// Reads from `buf`.
-    pub fn new(buf: &'a [u8]) -> Self {
-        Self { buf, at: 0 }
-    }
-    /// An error at the current position.
-    pub fn error(&self, what: impl Into<String>) -> DecodeError {
-        DecodeError {
-            at: self.at,
-            what: what.into(),
-        }
-    }
-    /// True when every byte has been read.
-    pub fn is_at_end(&self) -> bool {
-        self.at == self.buf.len()
-    }
-    fn take(&mut self, n: usize) -> Result<&'a [u8], DecodeError> {
-        if self.buf.len() - self.at < n {
-            return Err(self.error(format!(
-                "unexpected end of data (need {n} bytes, {} left)",
-                self.buf.len() - self.at
-            )));
-        }
-        let s = &self.buf[self.at..self.at + n];
-        self.at += n;
-        Ok(s)
-    }
-    /// One byte.
-    pub fn u8(&mut self) -> Result<u8, DecodeError> {
-        Ok(self.take(1)?[0])
-    }
-    /// A boolean (0 or 1).
-    pub fn bool(&mut self) -> Result<bool, DecodeError> {
-        match self.u8()? {
-            0 => Ok(false),
-            1 => Ok(true),
-            b => Err(self.error(format!("invalid boolean byte {b}"))),
-        }
-    }
-    /// A `u32`.
-    pub fn u32(&mut self) -> Result<u32, DecodeError> {
-        Ok(u32::from_le_bytes(self.take(4)?.try_into().unwrap()))
-    }
-    /// A `u64`.
-    pub fn u64(&mut self) -> Result<u64, DecodeError> {
-        Ok(u64::from_le_bytes(self.take(8)?.try_into().unwrap()))
-    }
-    /// A real.
-    pub fn f64(&mut self) -> Result<Real, DecodeError> {
-        Ok(Real::from_le_bytes(self.take(8)?.try_into().unwrap()))
-    }
-    /// A length prefix for elements of `elem` bytes, checked against the remaining data
-    /// (so a corrupt length never triggers a huge allocation).
-    pub fn len(&mut self, elem: usize) -> Result<usize, DecodeError> {
-        let n = self.u64()?;
-        let left = (self.buf.len() - self.at) as u64;
-        match n.checked_mul(elem.max(1) as u64) {
-            Some(b) if b <= left => {}
-            _ => return Err(self.error(format!("length {n} exceeds the remaining {left} bytes"))),
-        }
-        Ok(n as usize)
-    }
-    /// Length-prefixed bytes.
-    pub fn bytes(&mut self) -> Result<&'a [u8], DecodeError> {
-        let n = self.len(1)?;
-        self.take(n)
-    }
-    /// A length-prefixed UTF-8 string.
-    pub fn str(&mut self) -> Result<String, DecodeError> {
-        let b = self.bytes()?;
-        String::from_utf8(b.to_vec()).map_err(|_| self.error("invalid UTF-8 string"))
-    }
-    /// A length-prefixed array of reals.
-    pub fn f64s(&mut self) -> Result<Vec<Real>, DecodeError> {
-        let n = self.len(8)?;
-        (0..n).map(|_| self.f64()).collect()
-    }
-    /// A length-prefixed array of 2-D vectors.
-    pub fn vec2s(&mut self) -> Result<Vec<Vec2>, DecodeError> {
-        let n = self.len(16)?;
-        (0..n)
-            .map(|_| Ok(Vec2::new(self.f64()?, self.f64()?)))
-            .collect()
-    }
-    /// An optional real.
-    pub fn opt_f64(&mut self) -> Result<Option<Real>, DecodeError> {
-        let some = self.bool()?;
-        let v = self.f64()?;
-        Ok(some.then_some(v))
-    }
-}
 
 /// Fingerprint of what makes two runs "the same run": the solver parameters (their full
 /// `Debug` text, which prints every real with round-trip precision), the motion law of
@@ -300,6 +121,8 @@ pub struct Checkpoint {
     pub rebuilds: u64,
     /// Unknowns of the last PPE and the AMG hierarchy's source, while it may be reused.
     pub amg_reuse: Option<(Vec<u32>, AmgReuseState)>,
+    /// Fluid particles removed for leaving the domain.
+    pub escapes: Escapes,
     /// Caller sections (name, bytes), e.g. probe state and output schedule.
     pub sections: Vec<(String, Vec<u8>)>,
     /// Where it was read from (not stored; for error messages).
@@ -334,6 +157,7 @@ impl Checkpoint {
             verlet_positions: sim.neighbours.build_positions().to_vec(),
             rebuilds: sim.neighbours.rebuilds as u64,
             amg_reuse: sim.ppe.reuse_state(),
+            escapes: sim.escapes.clone(),
             sections,
             source: PathBuf::new(),
         }
@@ -388,6 +212,13 @@ impl Checkpoint {
             m.col.iter().for_each(|&c| e.u32(c));
             e.f64s(&m.val);
         }
+        let removed = self.escapes.removed();
+        e.u64(removed.len() as u64);
+        removed.iter().for_each(|&r| e.u32(r));
+        let first = self.escapes.first();
+        e.bool(first.is_some());
+        e.f64(first.map_or(0.0, |f| f.0));
+        e.u64(first.map_or(0, |f| f.1));
         e.u64(self.sections.len() as u64);
         for (n, b) in &self.sections {
             e.str(n);
@@ -515,6 +346,12 @@ impl Checkpoint {
         } else {
             None
         };
+        let nr = d.len(4)?;
+        let removed = (0..nr).map(|_| d.u32()).collect::<Result<Vec<_>, _>>()?;
+        let has_first = d.bool()?;
+        let first = (d.f64()?, d.u64()?);
+        let escapes = Escapes::from_parts(removed, has_first.then_some(first))
+            .map_err(|e| d.error(format!("removed particles: {e}")))?;
         let nsec = d.len(16)?;
         let sections = (0..nsec)
             .map(|_| Ok((d.str()?, d.bytes()?.to_vec())))
@@ -557,6 +394,7 @@ impl Checkpoint {
             verlet_positions,
             rebuilds,
             amg_reuse,
+            escapes,
             sections,
             source,
         })
@@ -591,6 +429,10 @@ impl Checkpoint {
                 "it was written by '{}', this run is '{case_key}'",
                 self.case_key
             )));
+        }
+        if self.escapes.count() > 0 {
+            sim.adopt_escapes(self.escapes.clone())
+                .map_err(|e| wrong(format!("removed particles: {e}")))?;
         }
         let p = &sim.particles;
         if self.pos.len() != p.len() {

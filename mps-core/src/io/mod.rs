@@ -7,13 +7,15 @@
 //! * [`checkpoint`]: a versioned, checksummed binary image of the state a run needs to
 //!   continue bit-identically (time, step index, particle arrays in their current order,
 //!   closure state, the Verlet reference positions of the neighbour list), plus opaque
-//!   sections for the caller (probe state, output schedule).
+//!   sections for the caller (probe state, output schedule), written with the binary
+//!   [`codec`].
 //!
 //! Every file is written to a temporary sibling and renamed into place ([`write_atomic`]),
 //! so an interrupted run never leaves a half-written snapshot, collection or checkpoint.
 //! Writing is done between steps, never inside one, and never changes the simulation.
 
 pub mod checkpoint;
+pub mod codec;
 pub mod csv;
 pub mod vtu;
 
