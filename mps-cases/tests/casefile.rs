@@ -964,3 +964,37 @@ fn exact_solitary_start_on_the_slope() {
     let checked = assert_exact_wave(&exact, (0.5, 0.2, 1.2), |r| r.y > r.x - x_toe);
     assert!(checked > 1500, "{checked} fluid particles");
 }
+
+/// A body placed inside the fluid, or over the tank wall, is refused at load with its path
+/// and a site of the overlap; the same body above the water (the stepped scene) loads.
+#[test]
+fn bodies_overlapping_fluid_or_walls_are_rejected() {
+    let dir = std::env::temp_dir().join(format!("mps-casefile-overlap-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let good = step_scene("per-wall", &dir);
+    casefile::from_str(&good, "bad.toml", &dir)
+        .and_then(|c| c.build_scene(1.0))
+        .expect("the body above the water loads");
+    let above = "polygon = [[0.12, 0.25], [0.18, 0.25], [0.18, 0.29], [0.12, 0.29]]";
+    for (polygon, what) in [
+        // In the water (the fluid fills y < 0.2 m).
+        (
+            "polygon = [[0.12, 0.10], [0.18, 0.10], [0.18, 0.14], [0.12, 0.14]]",
+            "overlaps the fluid",
+        ),
+        // Across the right wall (x = 0.3 m) above the water.
+        (
+            "polygon = [[0.27, 0.25], [0.35, 0.25], [0.35, 0.29], [0.27, 0.29]]",
+            "overlaps a wall or dummy particle",
+        ),
+    ] {
+        let text = replace(&good, above, polygon);
+        let e = casefile::from_str(&text, "bad.toml", &dir)
+            .and_then(|c| c.build_scene(1.0))
+            .err()
+            .unwrap_or_else(|| panic!("accepted: {polygon}"));
+        assert_err(&e, "body[0]", what);
+        assert!(e.message.contains("spacings"), "{e}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -57,6 +57,7 @@
 
 use super::error::CaseFileError;
 use super::motion::CsvTrajectory;
+use super::overlap;
 use super::probes::{ElevationProbe, ExtentProbe, Renamed, RunUpLine, SurfaceProfile};
 use super::schema::*;
 use crate::geometry::{diagonal_layers, nearest_in_half_planes, nearest_on_segment, solid_layers};
@@ -1387,10 +1388,34 @@ impl CaseFile {
         }
         // Bodies.
         let mut bodies = Vec::new();
-        for b in &self.bodies {
+        for (k, b) in self.bodies.iter().enumerate() {
             let law = b.motion.boxed();
             let v0 = law.velocity(0.0);
+            let first = p.len();
             let idx = fill_body(b, l0, self.offset, &mut p);
+            let others: Vec<(Vec2, bool)> = (0..first)
+                .map(|q| (p.pos[q], p.kind[q] == ParticleKind::Fluid))
+                .collect();
+            if let Some(o) = overlap::first_overlap(&p.pos[first..], &others, l0) {
+                return c.err(
+                    format!("body[{k}]"),
+                    format!(
+                        "the body overlaps {} at ({:.6}, {:.6}) m: its particle at ({:.6}, \
+                         {:.6}) m is closer than {} spacings; expected a body placed beside \
+                         the fluid and the walls (remove the fluid from its polygon, or move it)",
+                        if o.fluid {
+                            "the fluid"
+                        } else {
+                            "a wall or dummy particle"
+                        },
+                        o.other.x,
+                        o.other.y,
+                        o.body.x,
+                        o.body.y,
+                        overlap::OVERLAP
+                    ),
+                );
+            }
             for &q in &idx {
                 p.vel[q as usize] = v0;
                 p.pressure[q as usize] = 0.0;

@@ -39,6 +39,7 @@
 mod build;
 mod error;
 mod motion;
+mod overlap;
 mod probes;
 pub mod schema;
 
