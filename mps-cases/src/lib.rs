@@ -17,14 +17,19 @@ pub mod solitary_exact;
 pub mod solitary_slope;
 pub mod solitary_wall;
 pub mod still_water;
+pub mod sweep;
 
 pub use control::{RunControl, SnapshotFormat};
 use mps_core::body::RigidBody;
 use mps_core::math::Real;
+use mps_core::step::DomainExit;
 use mps_core::step::StageTimes;
-use mps_core::{ClosureSpec, MpsError, OperatorVariant, ParticleSet, Simulation, SolverParams};
+use mps_core::{
+    ClosureSpec, MpsError, OperatorVariant, ParticleKind, ParticleSet, Simulation, SolverParams,
+};
 use probes::{Diagnostics, Probe, ProbeTable};
 use std::time::Instant;
+pub use sweep::{combine_sweep, member_file_suffix, RUN_METRICS};
 
 /// Errors of case construction and runs.
 #[derive(thiserror::Error, Debug)]
@@ -116,6 +121,9 @@ pub struct RunOptions {
     pub resolution: Real,
     /// End time (s); `None` = the case default.
     pub end_time: Option<Real>,
+    /// Stop the run when a fluid particle leaves the domain ([`DomainExit::Stop`]) instead
+    /// of the case's own rule (by default: remove and count it).
+    pub strict_domain: bool,
 }
 
 impl Default for RunOptions {
@@ -125,6 +133,7 @@ impl Default for RunOptions {
             variant: OperatorVariant::HigherOrder,
             resolution: 1.0,
             end_time: None,
+            strict_domain: false,
         }
     }
 }
@@ -375,76 +384,32 @@ fn check_size(case: &dyn Case, resolution: Real, max_particles: usize) -> Result
     Ok(())
 }
 
-/// The file-name form of a sweep suffix: only alphanumerics and '.' (`[H/h=0.40]` ->
-/// `Hh0.40`).
-pub fn member_file_suffix(suffix: &str) -> String {
-    suffix
-        .chars()
-        .filter(|c| c.is_ascii_alphanumeric() || *c == '.')
-        .collect()
-}
-
-/// Combines the outputs of a sweep's members (in sweep order, with their suffixes) as
-/// [`run_case`] reports a sweep: probe tables renamed `<name>_<file suffix>`, run-level
-/// metrics suffixed, and the sweep's `particles` (largest), `steps` and `wall_time_s` (sums)
-/// appended; failures listed in `error`.
-pub fn combine_sweep(parts: Vec<(String, RunOutput)>) -> RunOutput {
-    let mut out = RunOutput::default();
-    let (mut particles, mut steps, mut wall) = (0.0 as Real, 0.0, 0.0);
-    let mut errors = Vec::new();
-    for (suffix, o) in parts {
-        let file_suffix = member_file_suffix(&suffix);
-        for mut t in o.tables {
-            t.name = format!("{}_{file_suffix}", t.name);
-            out.tables.push(t);
-        }
-        for mut m in o.metrics {
-            match m.metric.as_str() {
-                "particles" => particles = particles.max(m.value),
-                "steps" => steps += m.value,
-                "wall_time_s" => wall += m.value,
-                _ => {}
-            }
-            if matches!(
-                m.metric.as_str(),
-                "particles" | "steps" | "wall_time_s" | "failed_at_s"
-            ) {
-                m.metric = format!("{}{suffix}", m.metric);
-            }
-            out.metrics.push(m);
-        }
-        if let Some(e) = o.error {
-            errors.push(format!("{suffix}: {e}"));
-        }
-        out.timings.accumulate(&o.timings);
+/// The metrics of the fluid particles removed for leaving the domain
+/// ([`mps_core::domain`]): `escaped_particles` (count) and `escaped_fluid_fraction` (share of
+/// the initial fluid particles, i.e. of the fluid mass) always, `first_escape_time_s` when
+/// any was removed.
+fn escape_metrics(sim: &Simulation, n_fluid: usize) -> Vec<Metric> {
+    let removed = sim.escapes.count();
+    let src = "run: fluid particles removed for leaving the domain";
+    let mut m = vec![
+        Metric::plain("escaped_particles", removed as Real, "1", src),
+        Metric::plain(
+            "escaped_fluid_fraction",
+            removed as Real / n_fluid.max(1) as Real,
+            "1",
+            src,
+        ),
+    ];
+    if let Some(t) = sim.escapes.first_time() {
+        m.push(Metric::plain("first_escape_time_s", t, "s", src));
     }
-    out.metrics.push(Metric::plain(
-        "particles",
-        particles,
-        "1",
-        "run (largest sweep member)",
-    ));
-    out.metrics.push(Metric::plain(
-        "steps",
-        steps,
-        "1",
-        "run (sum over the sweep)",
-    ));
-    out.metrics.push(Metric::plain(
-        "wall_time_s",
-        wall,
-        "s",
-        "run (sum over the sweep)",
-    ));
-    if !errors.is_empty() {
-        out.error = Some(errors.join("; "));
-    }
-    out
+    m
 }
 
 /// The solver parameters of a run, in order: the operator variant's, the closure, the
-/// case's own adjustments ([`Case::adjust_params`]), then the shifting coefficient, given at
-/// resolution 1, scaled to the run's resolution ([`ShiftingSpec::at_resolution`]). Every
+/// case's own adjustments ([`Case::adjust_params`]), the shifting coefficient, given at
+/// resolution 1, scaled to the run's resolution ([`ShiftingSpec::at_resolution`]), then
+/// [`RunOptions::strict_domain`]. Every
 /// path that runs a case (the harness, the report's run ids) goes through here.
 ///
 /// [`ShiftingSpec::at_resolution`]: mps_core::shifting::ShiftingSpec::at_resolution
@@ -453,6 +418,9 @@ pub fn configure_params(case: &dyn Case, params: &mut SolverParams, opts: &RunOp
     params.closure = opts.closure;
     case.adjust_params(params);
     params.shifting = params.shifting.at_resolution(opts.resolution);
+    if opts.strict_domain {
+        params.domain_exit = DomainExit::Stop;
+    }
 }
 
 /// The readable run description stored in checkpoints and checked on restart (the solver
@@ -506,6 +474,7 @@ fn run_single(
     stops.sort_by(|a, b| a.total_cmp(b));
     let params = scene.params.clone();
     let n_particles = scene.particles.len();
+    let n_fluid = scene.particles.count(ParticleKind::Fluid);
     let bodies = std::mem::take(&mut scene.bodies);
     let mut sim = Simulation::new(scene.particles, scene.params)?;
     for b in bodies {
@@ -559,6 +528,7 @@ fn run_single(
     metrics.push(Metric::plain("particles", n_particles as Real, "1", "run"));
     metrics.push(Metric::plain("steps", sim.steps as Real, "1", "run"));
     metrics.push(Metric::plain("wall_time_s", wall, "s", "run"));
+    metrics.extend(escape_metrics(&sim, n_fluid));
     if let Some(e) = &error {
         metrics.push(Metric::plain("failed_at_s", sim.t, "s", e));
     }

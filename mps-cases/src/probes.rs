@@ -196,7 +196,9 @@ pub fn decode_opt_index(r: &mut Decoder) -> Result<Option<usize>, DecodeError> {
 }
 
 /// Pressure of the solid wall particle nearest to a point, over time (e.g. the bed pressure
-/// at x = 0.1 m of paper Fig. 2). The particle is chosen once, at the first sample.
+/// at x = 0.1 m of paper Fig. 2). The particle is chosen once, at the first sample, and kept
+/// by its index in the scene as built, which fluid particles removed for leaving the domain
+/// do not change (`mps_core::domain`).
 pub struct WallPressure {
     x: Real,
     y: Real,
@@ -219,16 +221,21 @@ impl WallPressure {
 impl Probe for WallPressure {
     fn sample(&mut self, sim: &Simulation) {
         let p = &sim.particles;
-        let i = *self.particle.get_or_insert_with(|| {
-            (0..p.len())
+        let initial = *self.particle.get_or_insert_with(|| {
+            let i = (0..p.len())
                 .filter(|&i| p.kind[i] == ParticleKind::Wall)
                 .min_by(|&a, &b| {
                     let da = (p.pos[a].x - self.x).powi(2) + (p.pos[a].y - self.y).powi(2);
                     let db = (p.pos[b].x - self.x).powi(2) + (p.pos[b].y - self.y).powi(2);
                     da.total_cmp(&db)
                 })
-                .unwrap_or(0)
+                .unwrap_or(0);
+            sim.escapes.initial_index(i)
         });
+        // Only fluid particles are ever removed, so a wall particle is always found.
+        let Some(i) = sim.escapes.current_index(initial) else {
+            return;
+        };
         self.table
             .rows
             .push(vec![sim.t, p.pressure[i], p.pos[i].x, p.pos[i].y]);

@@ -551,6 +551,7 @@ fn a_shipped_file_runs_like_the_builtin_case() {
         variant: cf.variant,
         resolution: 1.0,
         end_time: Some(0.02),
+        ..RunOptions::default()
     };
     let file = run_case(&cf, &opts, |_, _| {}).unwrap();
     let builtin = run_case(&StillWater, &opts, |_, _| {}).unwrap();

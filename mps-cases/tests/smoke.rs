@@ -19,6 +19,7 @@ fn smoke(case: &dyn Case, closure: ClosureSpec, variant: OperatorVariant) {
         variant,
         resolution: 0.5,
         end_time: Some(0.03),
+        ..Default::default()
     };
     let out = run_case(case, &opts, |_, _| {})
         .unwrap_or_else(|e| panic!("{} {:?} {:?}: {e}", case.id(), closure, variant));

@@ -40,6 +40,7 @@ fn lines(id: &str, case: &dyn Case) -> String {
             variant,
             resolution: 0.5,
             end_time: Some(0.1),
+            ..Default::default()
         };
         let out = run_case(case, &opts, |_, _| {}).expect("run");
         for m in out

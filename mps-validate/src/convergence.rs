@@ -100,7 +100,15 @@ fn skipped(metric: &str) -> bool {
     let b = base_name(metric);
     matches!(
         b,
-        "particles" | "steps" | "wall_time_s" | "failed_at_s" | "fit_n" | "fit_r2"
+        "particles"
+            | "steps"
+            | "wall_time_s"
+            | "failed_at_s"
+            | "escaped_particles"
+            | "escaped_fluid_fraction"
+            | "first_escape_time_s"
+            | "fit_n"
+            | "fit_r2"
     ) || b.contains("_ci95_")
         || b.ends_with("_points")
 }

@@ -27,6 +27,7 @@ pub mod report_still_water;
 pub mod report_wall;
 pub mod scaling;
 pub mod shard;
+pub mod status;
 
 use anyhow::{bail, Context, Result};
 

@@ -5,7 +5,7 @@
 //! mps-validate run <case | path/to/case.toml> [--closure none] [--variant higher-order]
 //!                         [--resolution paper|F] [--end-time S] [--ppe-tol TOL] [--out DIR]
 //!                         [--snapshots none|vtu|csv] [--snapshot-every S]
-//!                         [--checkpoint-every S] [--restart FILE]
+//!                         [--checkpoint-every S] [--restart FILE] [--strict-domain]
 //! mps-validate report [--out reports] [--resolution paper|F] [--end-time S]
 //!                     [--nightly | --profile default|nightly|smoke] [--shard K/N]
 //!                     [--jobs J] [--threads-per-run T] [--check [--tolerances FILE]]
@@ -28,7 +28,7 @@ use mps_core::{ClosureSpec, OperatorVariant};
 use mps_validate::output::{self, metrics_csv, probe_csv, write_atomic, MetricRow};
 use mps_validate::report::{ExecOptions, Profile, ReportSpec};
 use mps_validate::shard::Shard;
-use mps_validate::{check, fit, parse_resolution, report, scaling};
+use mps_validate::{check, fit, parse_resolution, report, scaling, status};
 use std::path::{Path, PathBuf};
 
 /// The shipped tolerances file.
@@ -110,6 +110,11 @@ enum Command {
         /// result is bit-identical to the uninterrupted run.
         #[arg(long)]
         restart: Option<PathBuf>,
+        /// Stop the run when a fluid particle leaves the domain (default: the case's own
+        /// rule, which for every built-in case and for a case file without `domain.strict`
+        /// removes the particle, counts it in the metric `escaped_particles` and warns once).
+        #[arg(long)]
+        strict_domain: bool,
         /// Replace the outputs of another run in --out (without it, a directory whose
         /// run.toml names another case, closure, variant or resolution is refused; a rerun
         /// of the same run always replaces its own outputs).
@@ -318,6 +323,9 @@ fn run_and_write(
     if let Some(e) = &outp.error {
         eprintln!("warning: the run stopped early: {e}");
     }
+    if let Some(w) = status::escape_warning(&outp.metrics) {
+        eprintln!("warning: {w}");
+    }
     let fit = fit::fit_metrics(&outp.metrics);
     outp.metrics.extend(fit);
     let rows: Vec<MetricRow> = outp
@@ -377,6 +385,7 @@ fn real_main() -> Result<()> {
             snapshot_every,
             checkpoint_every,
             restart,
+            strict_domain,
             force,
         } => {
             // A case file runs with its own closure and variant unless the options say
@@ -483,6 +492,7 @@ fn real_main() -> Result<()> {
                 variant,
                 resolution: res,
                 end_time,
+                strict_domain,
             };
             let (rows, error) =
                 run_and_write(case.as_ref(), &opts, &control, &res_label, &out, force)?;
@@ -532,6 +542,7 @@ fn real_main() -> Result<()> {
                     variant,
                     resolution: res,
                     end_time: None,
+                    strict_domain: false,
                 };
                 let (r, error) = run_and_write(
                     case.as_ref(),

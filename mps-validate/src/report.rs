@@ -294,6 +294,7 @@ pub fn units(spec: &ReportSpec) -> Result<Vec<Unit>> {
                 variant: k.variant,
                 resolution: res,
                 end_time: spec.end_time,
+                ..Default::default()
             };
             mps_cases::configure_params(c, &mut scene.params, &opts);
             let suffix = member.as_ref().map(|m| m.1.clone()).unwrap_or_default();
@@ -391,6 +392,7 @@ fn execute_unit(
         variant: u.key.variant,
         resolution: spec.res * u.key.refine as f64,
         end_time: spec.end_time,
+        ..Default::default()
     };
     let o = run_case(member.as_ref(), &opts, |t, e| tick(bar, t, e))
         .with_context(|| format!("run {}", u.dir))?;

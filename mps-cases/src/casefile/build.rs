@@ -70,6 +70,7 @@ use mps_core::linalg::LinearSolverKind;
 use mps_core::math::{Real, Vec2};
 use mps_core::operators::WallViscosity;
 use mps_core::ppe::{DensityKernel, SourceTerm};
+use mps_core::step::DomainExit;
 use mps_core::turbulence::ShearVelocity;
 use mps_core::{ClosureSpec, OperatorVariant, ParticleKind, ParticleSet, SolverParams};
 use std::collections::HashMap;
@@ -656,6 +657,10 @@ impl CaseFile {
         // [physics]
         let mut params = SolverParams {
             l0: spacing,
+            domain_exit: match spec.domain.strict {
+                Some(true) => DomainExit::Stop,
+                Some(false) | None => DomainExit::Remove,
+            },
             ..Default::default()
         };
         if let Some(rho) = spec.physics.density {

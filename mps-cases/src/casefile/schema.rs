@@ -230,6 +230,9 @@ pub struct DomainSection {
     pub min: Point,
     /// Upper-right corner (m).
     pub max: Point,
+    /// A fluid particle leaving the domain ends the run (default: removed and counted).
+    #[serde(default)]
+    pub strict: Option<bool>,
 }
 
 /// `[particles]`.

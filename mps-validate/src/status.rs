@@ -1,0 +1,58 @@
+//! What the CLI tells its user beyond the results: the one warning of a run that removed
+//! fluid particles for leaving the domain ([`escape_warning`]).
+
+use mps_cases::Metric;
+
+/// The one warning of a run that removed fluid particles for leaving the domain, from its
+/// metrics (`escaped_particles`, and `escaped_fluid_fraction` and `first_escape_time_s`, which
+/// a sweep's members carry with a suffix); `None` when none was removed.
+pub fn escape_warning(metrics: &[Metric]) -> Option<String> {
+    // A single run's count, or a sweep's total over its members.
+    let total = metrics
+        .iter()
+        .find(|m| m.metric == "escaped_particles")?
+        .value;
+    if total == 0.0 {
+        return None;
+    }
+    let first = metrics
+        .iter()
+        .filter(|m| m.metric.starts_with("first_escape_time_s"))
+        .map(|m| m.value)
+        .fold(f64::INFINITY, f64::min);
+    let share = metrics
+        .iter()
+        .filter(|m| m.metric.starts_with("escaped_fluid_fraction"))
+        .map(|m| m.value)
+        .fold(0.0, f64::max);
+    Some(format!(
+        "{total} fluid particle(s) left the domain and were removed (first at t = {first:.4} s; \
+         up to {:.3}% of the fluid mass): metrics escaped_particles, escaped_fluid_fraction, \
+         first_escape_time_s; --strict-domain stops the run instead",
+        100.0 * share
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_escape_warning_names_the_count_the_time_and_the_mass_share() {
+        let m = |name: &str, v: f64| Metric::plain(name, v, "1", "run");
+        assert_eq!(escape_warning(&[m("escaped_particles", 0.0)]), None);
+        // A sweep: two members, the total last; the earliest time and the largest share.
+        let sweep = [
+            m("escaped_particles[a]", 1.0),
+            m("escaped_fluid_fraction[a]", 0.0005),
+            m("first_escape_time_s[a]", 0.75),
+            m("escaped_particles[b]", 2.0),
+            m("escaped_fluid_fraction[b]", 0.002),
+            m("first_escape_time_s[b]", 0.5),
+            m("escaped_particles", 3.0),
+        ];
+        let w = escape_warning(&sweep).expect("a warning");
+        assert!(w.starts_with("3 fluid particle(s)"), "{w}");
+        assert!(w.contains("t = 0.5000 s") && w.contains("0.200%"), "{w}");
+    }
+}
