@@ -384,6 +384,11 @@ fn check_size(case: &dyn Case, resolution: Real, max_particles: usize) -> Result
     Ok(())
 }
 
+/// How close (s) the clock must come to a stop time (an output time or the end) for the run
+/// to count as there: the last step of a run is capped at the end, so a run of end time
+/// `end` takes steps while `t < end - STOP_TOL`.
+pub const STOP_TOL: Real = 1e-12;
+
 /// The metrics of the fluid particles removed for leaving the domain
 /// ([`mps_core::domain`]): `escaped_particles` (count) and `escaped_fluid_fraction` (share of
 /// the initial fluid particles, i.e. of the fluid mass) always, `first_escape_time_s` when
@@ -458,9 +463,9 @@ fn run_single(
     }
     configure_params(case, &mut scene.params, opts);
     let end = opts.end_time.unwrap_or(scene.end_time);
-    if !(end.is_finite() && end > 0.0) {
+    if !(end.is_finite() && end > STOP_TOL) {
         return Err(CaseError::InvalidOption(format!(
-            "end time must be > 0 s, got {end}"
+            "end time: expected more than {STOP_TOL:e} s (a run must take a step), got {end} s"
         )));
     }
     let mut probes = case.probes(&scene);
@@ -497,12 +502,23 @@ fn run_single(
             0.0
         }
     };
+    if let Some(path) = &control.restart {
+        // A checkpoint at or past the end would be written out as a shorter run.
+        if sim.t >= end - STOP_TOL {
+            return Err(CaseError::InvalidOption(format!(
+                "--restart: the checkpoint {} is at t = {} s, not before the end time {end} s \
+                 (nothing left to run; give a later end time)",
+                path.display(),
+                sim.t
+            )));
+        }
+    }
     let clock = Instant::now();
     let mut timings = RunTimings::default();
     let mut error = None;
     // The loop of `Simulation::run_until`, with output between steps.
     'run: for &stop in &stops {
-        while sim.t < stop - 1e-12 {
+        while sim.t < stop - STOP_TOL {
             if let Err(e) = sim.step_capped(stop - sim.t) {
                 error = Some(e.to_string());
                 break 'run;
@@ -529,6 +545,15 @@ fn run_single(
     metrics.push(Metric::plain("steps", sim.steps as Real, "1", "run"));
     metrics.push(Metric::plain("wall_time_s", wall, "s", "run"));
     metrics.extend(escape_metrics(&sim, n_fluid));
+    if error.is_none() {
+        // A metric is never written as NaN by a run that reports success.
+        if let Some(m) = metrics.iter().find(|m| !m.value.is_finite()) {
+            error = Some(format!(
+                "metric {} is {} after {} steps (not a finite value)",
+                m.metric, m.value, sim.steps
+            ));
+        }
+    }
     if let Some(e) = &error {
         metrics.push(Metric::plain("failed_at_s", sim.t, "s", e));
     }

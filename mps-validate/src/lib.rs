@@ -29,18 +29,25 @@ pub mod scaling;
 pub mod shard;
 pub mod status;
 
-use anyhow::{bail, Context, Result};
+use anyhow::Result;
+
+pub use status::{usage, UsageError};
 
 /// Parses `paper` or a positive factor; returns (factor, label).
 pub fn parse_resolution(s: &str) -> Result<(f64, String)> {
     if s == "paper" || s == "1" {
         return Ok((1.0, "paper".into()));
     }
-    let f: f64 = s.parse().with_context(|| {
-        format!("--resolution: expected 'paper' or a positive number, got '{s}'")
-    })?;
+    let Ok(f) = s.parse::<f64>() else {
+        return Err(UsageError(format!(
+            "--resolution: expected 'paper' or a positive number, got '{s}'"
+        ))
+        .into());
+    };
     if !(f.is_finite() && f > 0.0) {
-        bail!("--resolution: expected a positive factor, got {s}");
+        return Err(
+            UsageError(format!("--resolution: expected a positive factor, got {s}")).into(),
+        );
     }
     Ok((f, s.to_string()))
 }

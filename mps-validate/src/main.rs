@@ -19,16 +19,14 @@
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
-use mps_cases::casefile::{self, CaseFileError};
-use mps_cases::{
-    case_by_id, run_case_with, Case, CaseError, RunControl, RunOptions, SnapshotFormat,
-};
+use mps_cases::casefile;
+use mps_cases::{case_by_id, run_case_with, Case, RunControl, RunOptions, SnapshotFormat};
 use mps_core::linalg::LinearSolverKind;
 use mps_core::{ClosureSpec, OperatorVariant};
 use mps_validate::output::{self, metrics_csv, probe_csv, write_atomic, MetricRow};
 use mps_validate::report::{ExecOptions, Profile, ReportSpec};
 use mps_validate::shard::Shard;
-use mps_validate::{check, fit, parse_resolution, report, scaling, status};
+use mps_validate::{check, fit, parse_resolution, report, scaling, status, usage, UsageError};
 use std::path::{Path, PathBuf};
 
 /// The shipped tolerances file.
@@ -302,7 +300,7 @@ fn run_and_write(
         opts.closure.slug(),
         opts.variant.slug()
     );
-    output::claim_run_dir(out, &identity, force)?;
+    output::claim_run_dir(out, &identity, force).map_err(usage)?;
     let bar = report::run_bar(&format!(
         "{} {} {}",
         case.id(),
@@ -350,19 +348,18 @@ fn run_and_write(
     Ok((rows, outp.error))
 }
 
-/// Whether an error comes from a case file (exit status 2: bad user input).
-fn is_case_file_error(e: &anyhow::Error) -> bool {
-    e.chain().any(|c| {
-        c.is::<CaseFileError>()
-            || matches!(c.downcast_ref::<CaseError>(), Some(CaseError::CaseFile(_)))
-    })
+/// `bail!` for a wrong use of the command line ([`UsageError`]: exit status 2).
+macro_rules! usage_bail {
+    ($($arg:tt)*) => {
+        return Err(UsageError(format!($($arg)*)).into())
+    };
 }
 
 fn main() {
     if let Err(e) = real_main() {
         // One line, no backtrace (`{:#}` prints the context chain only).
         eprintln!("error: {e:#}");
-        std::process::exit(if is_case_file_error(&e) { 2 } else { 1 });
+        std::process::exit(if status::is_input_error(&e) { 2 } else { 1 });
     }
 }
 
@@ -404,29 +401,33 @@ fn real_main() -> Result<()> {
                 };
             let closure = match closure {
                 Some(name) if name == file_closure.slug() => file_closure,
-                Some(name) => ClosureSpec::from_slug(&name)?,
+                Some(name) => ClosureSpec::from_slug(&name)
+                    .map_err(|e| usage(anyhow::Error::new(e).context("--closure")))?,
                 None => file_closure,
             };
             let variant = match variant {
-                Some(name) => OperatorVariant::from_slug(&name)?,
+                Some(name) => OperatorVariant::from_slug(&name)
+                    .map_err(|e| usage(anyhow::Error::new(e).context("--variant")))?,
                 None => file_variant,
             };
-            let snapshots = SnapshotFormat::from_slug(&snapshots).context("--snapshots")?;
+            let snapshots = SnapshotFormat::from_slug(&snapshots)
+                .context("--snapshots")
+                .map_err(usage)?;
             if snapshots != SnapshotFormat::None
                 && !(snapshot_every.is_finite() && snapshot_every > 0.0)
             {
-                bail!(
+                usage_bail!(
                     "--snapshot-every: expected a positive time in seconds, got {snapshot_every}"
                 );
             }
             if let Some(c) = checkpoint_every {
                 if !(c.is_finite() && c > 0.0) {
-                    bail!("--checkpoint-every: expected a positive time in seconds, got {c}");
+                    usage_bail!("--checkpoint-every: expected a positive time in seconds, got {c}");
                 }
             }
             if let Some(r) = &restart {
                 if !r.is_file() {
-                    bail!("--restart: no checkpoint file at {}", r.display());
+                    usage_bail!("--restart: no checkpoint file at {}", r.display());
                 }
             }
             let control = RunControl {
@@ -440,32 +441,41 @@ fn real_main() -> Result<()> {
             };
             if let Some(rel_tol) = ppe_tol {
                 if !(rel_tol > 0.0 && rel_tol < 1.0) {
-                    bail!("--ppe-tol: expected 0 < tolerance < 1, got {rel_tol}");
+                    usage_bail!("--ppe-tol: expected 0 < tolerance < 1, got {rel_tol}");
                 }
             }
             let ppe_kind = match &ppe_solver {
                 None => None,
-                Some(s) => Some(LinearSolverKind::from_slug(s).with_context(|| {
-                    let names: Vec<_> = LinearSolverKind::ALL.iter().map(|k| k.slug()).collect();
-                    format!(
-                        "--ppe-solver: expected one of {}, got '{s}'",
-                        names.join(", ")
-                    )
-                })?),
+                Some(s) => Some(
+                    LinearSolverKind::from_slug(s)
+                        .with_context(|| {
+                            let names: Vec<_> =
+                                LinearSolverKind::ALL.iter().map(|k| k.slug()).collect();
+                            format!(
+                                "--ppe-solver: expected one of {}, got '{s}'",
+                                names.join(", ")
+                            )
+                        })
+                        .map_err(usage)?,
+                ),
             };
             let density_kernel = match ppe_density_kernel.as_deref() {
                 None => None,
-                Some(s) => Some(mps_core::ppe::DensityKernel::from_slug(s).with_context(|| {
-                    let names = mps_core::ppe::DensityKernel::ALL.map(|k| k.slug());
-                    format!(
-                        "--ppe-density-kernel: expected one of {}, got '{s}'",
-                        names.join(", ")
-                    )
-                })?),
+                Some(s) => Some(
+                    mps_core::ppe::DensityKernel::from_slug(s)
+                        .with_context(|| {
+                            let names = mps_core::ppe::DensityKernel::ALL.map(|k| k.slug());
+                            format!(
+                                "--ppe-density-kernel: expected one of {}, got '{s}'",
+                                names.join(", ")
+                            )
+                        })
+                        .map_err(usage)?,
+                ),
             };
             if let Some(g) = source_gamma {
                 if !(g.is_finite() && (0.0..=1.0).contains(&g)) {
-                    bail!("--source-gamma: expected a weight 0 <= gamma <= 1, got {g}");
+                    usage_bail!("--source-gamma: expected a weight 0 <= gamma <= 1, got {g}");
                 }
             }
             if ppe_tol.is_some()
@@ -483,8 +493,12 @@ fn real_main() -> Result<()> {
             }
             let (res, res_label) = parse_resolution(&resolution)?;
             if let Some(t) = end_time {
-                if !(t.is_finite() && t > 0.0) {
-                    bail!("--end-time: expected a positive time in seconds, got {t}");
+                if !(t.is_finite() && t > mps_cases::STOP_TOL) {
+                    usage_bail!(
+                        "--end-time: expected a time in seconds above {:e} (a run must take a \
+                         step), got {t}",
+                        mps_cases::STOP_TOL
+                    );
                 }
             }
             let opts = RunOptions {
@@ -634,19 +648,19 @@ fn real_main() -> Result<()> {
         } => {
             let profile = if nightly {
                 if profile != "default" && profile != "nightly" {
-                    bail!("--nightly conflicts with --profile {profile}");
+                    usage_bail!("--nightly conflicts with --profile {profile}");
                 }
                 Profile::Nightly
             } else {
-                Profile::from_name(&profile)?
+                Profile::from_name(&profile).map_err(usage)?
             };
-            let spec = ReportSpec::new(profile, resolution.as_deref(), end_time)?;
+            let spec = ReportSpec::new(profile, resolution.as_deref(), end_time).map_err(usage)?;
             let shard = match shard {
-                Some(s) => Shard::parse(&s)?,
+                Some(s) => Shard::parse(&s).map_err(usage)?,
                 None => Shard::ALL,
             };
             if threads_per_run == 0 {
-                bail!("--threads-per-run: expected at least 1");
+                usage_bail!("--threads-per-run: expected at least 1");
             }
             let mut exec = ExecOptions {
                 shard,
@@ -654,12 +668,12 @@ fn real_main() -> Result<()> {
                 ..ExecOptions::default()
             };
             exec.jobs = match jobs {
-                Some(0) => bail!("--jobs: expected at least 1"),
+                Some(0) => usage_bail!("--jobs: expected at least 1"),
                 Some(j) => j,
                 None => (exec.jobs / threads_per_run).max(1),
             };
             let tols = load_tolerances(check, &tolerances)?;
-            output::prepare_out_dir(&out)?;
+            output::prepare_out_dir(&out).map_err(usage)?;
             report::report(&out, &spec, &exec)?;
             if let Some(tols) = tols {
                 if shard.n > 1 {

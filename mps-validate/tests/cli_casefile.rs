@@ -132,7 +132,7 @@ fn bad_case_files_exit_2_with_one_line() {
 }
 
 #[test]
-fn bad_solver_options_exit_1_with_one_line() {
+fn bad_solver_options_exit_2_with_one_line() {
     // Checked before any scene is built: an out-of-range gamma or an unknown kernel name is
     // one line naming the option, never a panic or a silent run with a clamped value.
     for (args, want) in [
@@ -150,7 +150,7 @@ fn bad_solver_options_exit_1_with_one_line() {
             .output()
             .unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
         assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
         assert!(
             err.contains(want) && !err.contains("panicked"),
