@@ -999,3 +999,16 @@ fn bodies_overlapping_fluid_or_walls_are_rejected() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A pressure probe in a scene without wall particles would read another particle: the
+/// still-water tank without its wall is refused at the probe.
+#[test]
+fn a_pressure_probe_without_walls_is_rejected() {
+    let text = replace(
+        &base(),
+        "[[wall]]\npoints = [[0.0, 0.302], [0.0, 0.0], [0.2, 0.0], [0.2, 0.302]]",
+        "",
+    );
+    let e = load_err(&text);
+    assert_err(&e, "probe[0]", "no wall particle");
+}

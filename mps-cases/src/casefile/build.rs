@@ -1401,25 +1401,8 @@ impl CaseFile {
             let others: Vec<(Vec2, bool)> = (0..first)
                 .map(|q| (p.pos[q], p.kind[q] == ParticleKind::Fluid))
                 .collect();
-            if let Some(o) = overlap::first_overlap(&p.pos[first..], &others, l0) {
-                return c.err(
-                    format!("body[{k}]"),
-                    format!(
-                        "the body overlaps {} at ({:.6}, {:.6}) m: its particle at ({:.6}, \
-                         {:.6}) m is closer than {} spacings; expected a body placed beside \
-                         the fluid and the walls (remove the fluid from its polygon, or move it)",
-                        if o.fluid {
-                            "the fluid"
-                        } else {
-                            "a wall or dummy particle"
-                        },
-                        o.other.x,
-                        o.other.y,
-                        o.body.x,
-                        o.body.y,
-                        overlap::OVERLAP
-                    ),
-                );
+            if let Some(msg) = overlap::body_error(&p.pos[first..], &others, l0) {
+                return c.err(format!("body[{k}]"), msg);
             }
             for &q in &idx {
                 p.vel[q as usize] = v0;
@@ -1431,6 +1414,21 @@ impl CaseFile {
                 rest,
                 motion: law,
             });
+        }
+        // A pressure probe reads the wall particle nearest to its point: without one it
+        // would read another particle's pressure (or none) without a word.
+        if !p.kind.contains(&ParticleKind::Wall) {
+            if let Some(k) = self
+                .probes
+                .iter()
+                .position(|q| matches!(q, ProbeDef::Pressure { .. }))
+            {
+                return c.err(
+                    format!("probe[{k}]"),
+                    "a pressure probe reads the nearest wall particle, and the scene has no \
+                     wall particle: expected a [[wall]] (or a body) near its point",
+                );
+            }
         }
         Ok(Scene {
             particles: p,

@@ -59,6 +59,25 @@ pub fn first_overlap(body: &[Vec2], others: &[(Vec2, bool)], l0: Real) -> Option
     None
 }
 
+/// The error message of a body that overlaps `others` ([`first_overlap`]), if it does.
+pub fn body_error(body: &[Vec2], others: &[(Vec2, bool)], l0: Real) -> Option<String> {
+    let o = first_overlap(body, others, l0)?;
+    Some(format!(
+        "the body overlaps {} at ({:.6}, {:.6}) m: its particle at ({:.6}, {:.6}) m is closer \
+         than {OVERLAP} spacings; expected a body placed beside the fluid and the walls \
+         (remove the fluid from its polygon, or move it)",
+        if o.fluid {
+            "the fluid"
+        } else {
+            "a wall or dummy particle"
+        },
+        o.other.x,
+        o.other.y,
+        o.body.x,
+        o.body.y,
+    ))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
