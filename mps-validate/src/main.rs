@@ -5,7 +5,7 @@
 //! mps-validate run <case | path/to/case.toml> [--closure none] [--variant higher-order]
 //!                         [--resolution paper|F] [--end-time S] [--ppe-tol TOL] [--out DIR]
 //!                         [--snapshots none|vtu|csv] [--snapshot-every S]
-//!                         [--checkpoint-every S] [--restart FILE]
+//!                         [--checkpoint-every S] [--restart FILE] [--strict-domain]
 //! mps-validate report [--out reports] [--resolution paper|F] [--end-time S]
 //!                     [--nightly | --profile default|nightly|smoke] [--shard K/N]
 //!                     [--jobs J] [--threads-per-run T] [--check [--tolerances FILE]]
@@ -23,16 +23,14 @@
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
-use mps_cases::casefile::{self, CaseFileError};
-use mps_cases::{
-    case_by_id, run_case_with, Case, CaseError, RunControl, RunOptions, SnapshotFormat,
-};
+use mps_cases::casefile;
+use mps_cases::{case_by_id, run_case_with, Case, RunControl, RunOptions, SnapshotFormat};
 use mps_core::linalg::LinearSolverKind;
 use mps_core::{ClosureSpec, OperatorVariant};
 use mps_validate::output::{self, metrics_csv, probe_csv, write_atomic, MetricRow};
 use mps_validate::report::{ExecOptions, Profile, ReportSpec};
 use mps_validate::shard::Shard;
-use mps_validate::{check, fit, parse_resolution, report, scaling};
+use mps_validate::{check, fit, parse_resolution, report, scaling, status, usage, UsageError};
 use std::path::{Path, PathBuf};
 
 mod cli_history;
@@ -118,6 +116,11 @@ enum Command {
         /// result is bit-identical to the uninterrupted run.
         #[arg(long)]
         restart: Option<PathBuf>,
+        /// Stop the run when a fluid particle leaves the domain (default: the case's own
+        /// rule, which for every built-in case and for a case file without `domain.strict`
+        /// removes the particle, counts it in the metric `escaped_particles` and warns once).
+        #[arg(long)]
+        strict_domain: bool,
         /// Replace the outputs of another run in --out (without it, a directory whose
         /// run.toml names another case, closure, variant or resolution is refused; a rerun
         /// of the same run always replaces its own outputs).
@@ -360,7 +363,7 @@ fn run_and_write(
         opts.closure.slug(),
         opts.variant.slug()
     );
-    output::claim_run_dir(out, &identity, force)?;
+    output::claim_run_dir(out, &identity, force).map_err(usage)?;
     let bar = report::run_bar(&format!(
         "{} {} {}",
         case.id(),
@@ -380,6 +383,9 @@ fn run_and_write(
     bar.finish();
     if let Some(e) = &outp.error {
         eprintln!("warning: the run stopped early: {e}");
+    }
+    if let Some(w) = status::escape_warning(&outp.metrics) {
+        eprintln!("warning: {w}");
     }
     let fit = fit::fit_metrics(&outp.metrics);
     outp.metrics.extend(fit);
@@ -405,19 +411,18 @@ fn run_and_write(
     Ok((rows, outp.error))
 }
 
-/// Whether an error comes from a case file (exit status 2: bad user input).
-fn is_case_file_error(e: &anyhow::Error) -> bool {
-    e.chain().any(|c| {
-        c.is::<CaseFileError>()
-            || matches!(c.downcast_ref::<CaseError>(), Some(CaseError::CaseFile(_)))
-    })
+/// `bail!` for a wrong use of the command line ([`UsageError`]: exit status 2).
+macro_rules! usage_bail {
+    ($($arg:tt)*) => {
+        return Err(UsageError(format!($($arg)*)).into())
+    };
 }
 
 fn main() {
     if let Err(e) = real_main() {
         // One line, no backtrace (`{:#}` prints the context chain only).
         eprintln!("error: {e:#}");
-        std::process::exit(if is_case_file_error(&e) { 2 } else { 1 });
+        std::process::exit(if status::is_input_error(&e) { 2 } else { 1 });
     }
 }
 
@@ -440,6 +445,7 @@ fn real_main() -> Result<()> {
             snapshot_every,
             checkpoint_every,
             restart,
+            strict_domain,
             force,
         } => {
             // A case file runs with its own closure and variant unless the options say
@@ -458,29 +464,33 @@ fn real_main() -> Result<()> {
                 };
             let closure = match closure {
                 Some(name) if name == file_closure.slug() => file_closure,
-                Some(name) => ClosureSpec::from_slug(&name)?,
+                Some(name) => ClosureSpec::from_slug(&name)
+                    .map_err(|e| usage(anyhow::Error::new(e).context("--closure")))?,
                 None => file_closure,
             };
             let variant = match variant {
-                Some(name) => OperatorVariant::from_slug(&name)?,
+                Some(name) => OperatorVariant::from_slug(&name)
+                    .map_err(|e| usage(anyhow::Error::new(e).context("--variant")))?,
                 None => file_variant,
             };
-            let snapshots = SnapshotFormat::from_slug(&snapshots).context("--snapshots")?;
+            let snapshots = SnapshotFormat::from_slug(&snapshots)
+                .context("--snapshots")
+                .map_err(usage)?;
             if snapshots != SnapshotFormat::None
                 && !(snapshot_every.is_finite() && snapshot_every > 0.0)
             {
-                bail!(
+                usage_bail!(
                     "--snapshot-every: expected a positive time in seconds, got {snapshot_every}"
                 );
             }
             if let Some(c) = checkpoint_every {
                 if !(c.is_finite() && c > 0.0) {
-                    bail!("--checkpoint-every: expected a positive time in seconds, got {c}");
+                    usage_bail!("--checkpoint-every: expected a positive time in seconds, got {c}");
                 }
             }
             if let Some(r) = &restart {
                 if !r.is_file() {
-                    bail!("--restart: no checkpoint file at {}", r.display());
+                    usage_bail!("--restart: no checkpoint file at {}", r.display());
                 }
             }
             let control = RunControl {
@@ -494,32 +504,41 @@ fn real_main() -> Result<()> {
             };
             if let Some(rel_tol) = ppe_tol {
                 if !(rel_tol > 0.0 && rel_tol < 1.0) {
-                    bail!("--ppe-tol: expected 0 < tolerance < 1, got {rel_tol}");
+                    usage_bail!("--ppe-tol: expected 0 < tolerance < 1, got {rel_tol}");
                 }
             }
             let ppe_kind = match &ppe_solver {
                 None => None,
-                Some(s) => Some(LinearSolverKind::from_slug(s).with_context(|| {
-                    let names: Vec<_> = LinearSolverKind::ALL.iter().map(|k| k.slug()).collect();
-                    format!(
-                        "--ppe-solver: expected one of {}, got '{s}'",
-                        names.join(", ")
-                    )
-                })?),
+                Some(s) => Some(
+                    LinearSolverKind::from_slug(s)
+                        .with_context(|| {
+                            let names: Vec<_> =
+                                LinearSolverKind::ALL.iter().map(|k| k.slug()).collect();
+                            format!(
+                                "--ppe-solver: expected one of {}, got '{s}'",
+                                names.join(", ")
+                            )
+                        })
+                        .map_err(usage)?,
+                ),
             };
             let density_kernel = match ppe_density_kernel.as_deref() {
                 None => None,
-                Some(s) => Some(mps_core::ppe::DensityKernel::from_slug(s).with_context(|| {
-                    let names = mps_core::ppe::DensityKernel::ALL.map(|k| k.slug());
-                    format!(
-                        "--ppe-density-kernel: expected one of {}, got '{s}'",
-                        names.join(", ")
-                    )
-                })?),
+                Some(s) => Some(
+                    mps_core::ppe::DensityKernel::from_slug(s)
+                        .with_context(|| {
+                            let names = mps_core::ppe::DensityKernel::ALL.map(|k| k.slug());
+                            format!(
+                                "--ppe-density-kernel: expected one of {}, got '{s}'",
+                                names.join(", ")
+                            )
+                        })
+                        .map_err(usage)?,
+                ),
             };
             if let Some(g) = source_gamma {
                 if !(g.is_finite() && (0.0..=1.0).contains(&g)) {
-                    bail!("--source-gamma: expected a weight 0 <= gamma <= 1, got {g}");
+                    usage_bail!("--source-gamma: expected a weight 0 <= gamma <= 1, got {g}");
                 }
             }
             if ppe_tol.is_some()
@@ -537,8 +556,12 @@ fn real_main() -> Result<()> {
             }
             let (res, res_label) = parse_resolution(&resolution)?;
             if let Some(t) = end_time {
-                if !(t.is_finite() && t > 0.0) {
-                    bail!("--end-time: expected a positive time in seconds, got {t}");
+                if !(t.is_finite() && t > mps_cases::STOP_TOL) {
+                    usage_bail!(
+                        "--end-time: expected a time in seconds above {:e} (a run must take a \
+                         step), got {t}",
+                        mps_cases::STOP_TOL
+                    );
                 }
             }
             let opts = RunOptions {
@@ -546,6 +569,7 @@ fn real_main() -> Result<()> {
                 variant,
                 resolution: res,
                 end_time,
+                strict_domain,
             };
             let (rows, error) =
                 run_and_write(case.as_ref(), &opts, &control, &res_label, &out, force)?;
@@ -595,6 +619,7 @@ fn real_main() -> Result<()> {
                     variant,
                     resolution: res,
                     end_time: None,
+                    strict_domain: false,
                 };
                 let (r, error) = run_and_write(
                     case.as_ref(),
@@ -686,19 +711,19 @@ fn real_main() -> Result<()> {
         } => {
             let profile = if nightly {
                 if profile != "default" && profile != "nightly" {
-                    bail!("--nightly conflicts with --profile {profile}");
+                    usage_bail!("--nightly conflicts with --profile {profile}");
                 }
                 Profile::Nightly
             } else {
-                Profile::from_name(&profile)?
+                Profile::from_name(&profile).map_err(usage)?
             };
-            let spec = ReportSpec::new(profile, resolution.as_deref(), end_time)?;
+            let spec = ReportSpec::new(profile, resolution.as_deref(), end_time).map_err(usage)?;
             let shard = match shard {
-                Some(s) => Shard::parse(&s)?,
+                Some(s) => Shard::parse(&s).map_err(usage)?,
                 None => Shard::ALL,
             };
             if threads_per_run == 0 {
-                bail!("--threads-per-run: expected at least 1");
+                usage_bail!("--threads-per-run: expected at least 1");
             }
             let mut exec = ExecOptions {
                 shard,
@@ -706,12 +731,12 @@ fn real_main() -> Result<()> {
                 ..ExecOptions::default()
             };
             exec.jobs = match jobs {
-                Some(0) => bail!("--jobs: expected at least 1"),
+                Some(0) => usage_bail!("--jobs: expected at least 1"),
                 Some(j) => j,
                 None => (exec.jobs / threads_per_run).max(1),
             };
             let tols = load_tolerances(check, &tolerances)?;
-            output::prepare_out_dir(&out)?;
+            output::prepare_out_dir(&out).map_err(usage)?;
             report::report(&out, &spec, &exec)?;
             if let Some(tols) = tols {
                 if shard.n > 1 {

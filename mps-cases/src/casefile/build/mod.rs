@@ -41,6 +41,7 @@ use ctx::{Ctx, R};
 use domain::Domain;
 use mps_core::math::{Real, Vec2};
 use mps_core::ppe::{DensityKernel, SourceTerm};
+use mps_core::step::DomainExit;
 use mps_core::{ClosureSpec, OperatorVariant, SolverParams};
 use std::path::Path;
 use std::sync::OnceLock;
@@ -142,6 +143,10 @@ impl CaseFile {
         dom.check_size(&c, resolution)?;
         let mut params = SolverParams {
             l0: spacing,
+            domain_exit: match spec.domain.strict {
+                Some(true) => DomainExit::Stop,
+                Some(false) | None => DomainExit::Remove,
+            },
             ..Default::default()
         };
         solver::physics(&c, &spec.physics, &mut params)?;

@@ -17,10 +17,12 @@
 //! wave (`hydrostatic_pressure_columns`, columns clamped to the rectangle's).
 
 use super::bodies::fill_body;
-use super::ctx::R;
+use super::ctx::{Ctx, R};
 use super::fluid::{Initial, Region, SolitaryProfile, SolitaryStart};
 use super::walls::Walls;
 use super::CaseFile;
+use super::ProbeDef;
+use crate::casefile::overlap;
 use crate::geometry::{diagonal_layers, solid_layers};
 use crate::solitary_exact::{ExactSolitaryParams, ExactSolitaryWave};
 use crate::Scene;
@@ -91,7 +93,22 @@ impl CaseFile {
             );
         }
         self.initial_pressure(&params, l0, &mut p, profile.as_ref());
-        let bodies = self.body_particles(l0, &mut p);
+        let bodies = self.body_particles(&c, l0, &mut p)?;
+        // A pressure probe reads the wall particle nearest to its point: without one it
+        // would read another particle's pressure (or none) without a word.
+        if !p.kind.contains(&ParticleKind::Wall) {
+            if let Some(k) = self
+                .probes
+                .iter()
+                .position(|q| matches!(q, ProbeDef::Pressure { .. }))
+            {
+                return c.err(
+                    format!("probe[{k}]"),
+                    "a pressure probe reads the nearest wall particle, and the scene has no \
+                     wall particle: expected a [[wall]] (or a body) near its point",
+                );
+            }
+        }
         Ok(Scene {
             particles: p,
             params,
@@ -137,13 +154,21 @@ impl CaseFile {
         }
     }
 
-    /// Appends the particles of every body; returns the bodies.
-    fn body_particles(&self, l0: Real, p: &mut ParticleSet) -> Vec<RigidBody> {
+    /// Appends the particles of every body; returns the bodies, or the error of a body that
+    /// overlaps the particles placed before it.
+    fn body_particles(&self, c: &Ctx, l0: Real, p: &mut ParticleSet) -> R<Vec<RigidBody>> {
         let mut bodies = Vec::new();
-        for b in &self.bodies {
+        for (k, b) in self.bodies.iter().enumerate() {
             let law = b.motion.boxed();
             let v0 = law.velocity(0.0);
+            let first = p.len();
             let idx = fill_body(b, l0, self.offset, p);
+            let others: Vec<(Vec2, bool)> = (0..first)
+                .map(|q| (p.pos[q], p.kind[q] == ParticleKind::Fluid))
+                .collect();
+            if let Some(msg) = overlap::body_error(&p.pos[first..], &others, l0) {
+                return c.err(format!("body[{k}]"), msg);
+            }
             for &q in &idx {
                 p.vel[q as usize] = v0;
                 p.pressure[q as usize] = 0.0;
@@ -155,7 +180,7 @@ impl CaseFile {
                 motion: law,
             });
         }
-        bodies
+        Ok(bodies)
     }
 
     /// Highest lattice row centre strictly below `y` (m).
