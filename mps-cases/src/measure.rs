@@ -38,75 +38,8 @@ pub fn surface_bins(sim: &Simulation, ok: &[bool], nb: usize, depth: Real) -> Ve
     top
 }
 
-/// The inputs of the last flood fill on this thread and its result: several probes of one
-/// run measure the same state after a step, and the fill costs far more than comparing the
-/// state (the solitary-slope case fills twice per step).
-struct LastFill {
-    l0: Real,
-    n0: Real,
-    pos: Vec<Vec2>,
-    n: Vec<Real>,
-    kind: Vec<ParticleKind>,
-    ok: Vec<bool>,
-}
-
-thread_local! {
-    static LAST_FILL: std::cell::RefCell<Option<LastFill>> = const { std::cell::RefCell::new(None) };
-}
-
-/// Whether two slices hold the same bits (NaN equals NaN of the same bits, -0 differs from 0).
-fn same_reals(a: &[Real], b: &[Real]) -> bool {
-    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
-}
-
-/// [`same_reals`] for points.
-fn same_points(a: &[Vec2], b: &[Vec2]) -> bool {
-    a.len() == b.len()
-        && a.iter()
-            .zip(b)
-            .all(|(p, q)| p.x.to_bits() == q.x.to_bits() && p.y.to_bits() == q.y.to_bits())
-}
-
 /// Flood fill of the connected fluid (see the module doc). Returns a flag per particle.
-///
-/// The result of the last call on the thread is reused when the state it reads (positions,
-/// number densities, kinds, `l0`, `n0`) has the same bits, compared in full, so a reuse
-/// returns exactly what [`connected_fluid_uncached`] computes.
 pub fn connected_fluid(sim: &Simulation) -> Vec<bool> {
-    let p = &sim.particles;
-    let (l0, n0) = (sim.params.l0, sim.reference.number_density.n0);
-    LAST_FILL.with(|c| {
-        let mut c = c.borrow_mut();
-        if let Some(f) = c.as_ref() {
-            if f.l0.to_bits() == l0.to_bits()
-                && f.n0.to_bits() == n0.to_bits()
-                && f.kind == p.kind
-                && same_points(&f.pos, &p.pos)
-                && same_reals(&f.n, &p.n)
-            {
-                return f.ok.clone();
-            }
-        }
-        let ok = connected_fluid_uncached(sim);
-        let f = c.get_or_insert_with(|| LastFill {
-            l0,
-            n0,
-            pos: Vec::new(),
-            n: Vec::new(),
-            kind: Vec::new(),
-            ok: Vec::new(),
-        });
-        (f.l0, f.n0) = (l0, n0);
-        f.pos.clone_from(&p.pos);
-        f.n.clone_from(&p.n);
-        f.kind.clone_from(&p.kind);
-        f.ok.clone_from(&ok);
-        ok
-    })
-}
-
-/// [`connected_fluid`] computed afresh (its naive twin in the tests).
-pub fn connected_fluid_uncached(sim: &Simulation) -> Vec<bool> {
     let p = &sim.particles;
     let l0 = sim.params.l0;
     let n0 = sim.reference.number_density.n0;
