@@ -39,7 +39,43 @@ pub fn surface_bins(sim: &Simulation, ok: &[bool], nb: usize, depth: Real) -> Ve
 }
 
 /// Flood fill of the connected fluid (see the module doc). Returns a flag per particle.
+///
+/// The candidates of each particle are its pairs in the simulation's neighbour list when that
+/// list holds every pair within the link length at the current positions
+/// ([`mps_core::grid::Neighbours::complete_within`]); otherwise a cell grid of its own
+/// ([`connected_fluid_by_grid`], the naive twin). The reached set is the connected component
+/// of the seed either way, whatever the order of the candidates.
 pub fn connected_fluid(sim: &Simulation) -> Vec<bool> {
+    let p = &sim.particles;
+    let link = 1.5 * sim.params.l0;
+    let nb = &sim.neighbours;
+    if !nb.complete_within(&p.pos, link) {
+        return connected_fluid_by_grid(sim);
+    }
+    let n0 = sim.reference.number_density.n0;
+    let mut ok = vec![false; p.len()];
+    let eligible =
+        |i: usize| p.kind[i] == ParticleKind::Fluid && p.n.get(i).map_or(true, |&n| n >= 0.5 * n0);
+    let seed = (0..p.len())
+        .filter(|&i| p.kind[i] == ParticleKind::Fluid && eligible(i))
+        .min_by(|&a, &b| p.pos[a].y.total_cmp(&p.pos[b].y).then(a.cmp(&b)));
+    let Some(seed) = seed else { return ok };
+    let mut stack = vec![seed];
+    ok[seed] = true;
+    while let Some(i) = stack.pop() {
+        for &j in &nb.j[nb.range(i)] {
+            let j = j as usize;
+            if !ok[j] && eligible(j) && (p.pos[j] - p.pos[i]).norm() <= link {
+                ok[j] = true;
+                stack.push(j);
+            }
+        }
+    }
+    ok
+}
+
+/// [`connected_fluid`] with a cell grid of link length built from the positions.
+pub fn connected_fluid_by_grid(sim: &Simulation) -> Vec<bool> {
     let p = &sim.particles;
     let l0 = sim.params.l0;
     let n0 = sim.reference.number_density.n0;

@@ -215,3 +215,44 @@ fn crest_fit_recovers_a_translating_sech2_crest() {
     // Slope of positions each within l0/10: over >= 0.06 s the speed is within ~1%.
     assert!((cf / c - 1.0).abs() < 0.01, "{cf} vs {c}");
 }
+
+#[test]
+fn connected_fluid_from_the_neighbour_list_equals_the_grid_fill() {
+    // The fill over the simulation's neighbour list against its naive twin, the fill over a
+    // cell grid of its own: the same set after several steps (the list is then older than the
+    // positions), and with one particle thrown 10 m up (the list no longer holds every pair,
+    // so the grid is used, and the droplet is not connected while the water is).
+    use mps_cases::measure::{connected_fluid, connected_fluid_by_grid};
+    let case = member(0.40, SolitaryVelocity::Consistent);
+    let scene = case.build(0.5).expect("scene");
+    let mut sim = Simulation::new(scene.particles, scene.params).expect("sim");
+    assert_eq!(connected_fluid(&sim), connected_fluid_by_grid(&sim));
+    for step in 0..6 {
+        sim.step().expect("step");
+        assert!(
+            sim.neighbours
+                .complete_within(&sim.particles.pos, 1.5 * sim.params.l0),
+            "a few steps move no particle far: the list path is taken (step {step})"
+        );
+        assert_eq!(
+            connected_fluid(&sim),
+            connected_fluid_by_grid(&sim),
+            "step {step}"
+        );
+    }
+    let fluid = (0..sim.particles.len())
+        .rev()
+        .find(|&i| sim.particles.kind[i] == ParticleKind::Fluid)
+        .expect("fluid");
+    sim.particles.pos[fluid].y += 10.0;
+    assert!(!sim
+        .neighbours
+        .complete_within(&sim.particles.pos, 1.5 * sim.params.l0));
+    let ok = connected_fluid(&sim);
+    assert_eq!(ok, connected_fluid_by_grid(&sim));
+    assert!(
+        !ok[fluid],
+        "a droplet 10 m above the water is not connected"
+    );
+    assert!(ok.iter().filter(|&&c| c).count() > 100, "the water body is");
+}

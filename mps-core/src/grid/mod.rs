@@ -430,6 +430,22 @@ impl Neighbours {
         need
     }
 
+    /// Whether the full list holds every pair closer than `r` (m) at the positions `pos`
+    /// (for instance those after the step's last move, beyond the last refresh): true when
+    /// the list is built for `pos.len()` particles and no particle has moved more than
+    /// `(re_max + skin - r) / 2` since the build, so a pair closer than `r` now was closer
+    /// than the list's cutoff then.
+    pub fn complete_within(&self, pos: &[Vec2], r: Real) -> bool {
+        let slack = 0.5 * (self.re_max + self.skin - r);
+        if self.build_pos.len() != pos.len() || self.len() != pos.len() || !(slack > 0.0) {
+            return false;
+        }
+        let lim2 = slack * slack * (1.0 - 1e-9);
+        pos.iter()
+            .zip(&self.build_pos)
+            .all(|(a, b)| (a - b).norm_squared() < lim2)
+    }
+
     /// Full rebuild from the cell list: the full list and every radius list in one pass
     /// over the candidates (module header, one pass per build).
     pub fn rebuild(&mut self, pos: &[Vec2]) {

@@ -274,3 +274,34 @@ fn one_pass_rebuild_equals_the_two_pass_twin_across_blocks() {
         assert_eq!(got, want, "refreshed particle {i}");
     }
 }
+
+#[test]
+fn complete_within_bounds_the_displacement_since_the_build() {
+    // cutoff 3.1 + 0.3 = 3.4: the list holds every pair within r = 1.5 while no particle has
+    // moved 0.95 or more since the build; the brute-force twin confirms it just below, and a
+    // particle moved 0.96 makes the check fail (the list may then miss a pair).
+    let pos = jittered(12, 12, 0.3, 4);
+    let mut nb = Neighbours::new(3.1, 0.3);
+    nb.rebuild(&pos);
+    let mut moved = pos.clone();
+    for (k, p) in moved.iter_mut().enumerate() {
+        let a = k as Real * 0.7;
+        *p += Vec2::new(a.cos(), a.sin()) * 0.94;
+    }
+    assert!(nb.complete_within(&moved, 1.5));
+    for i in 0..moved.len() {
+        let listed: Vec<usize> = nb.j[nb.range(i)].iter().map(|&j| j as usize).collect();
+        for j in 0..moved.len() {
+            if j != i && (moved[j] - moved[i]).norm() < 1.5 {
+                assert!(listed.contains(&j), "pair ({i}, {j}) within 1.5 is listed");
+            }
+        }
+    }
+    moved[5] = pos[5] + Vec2::new(0.96, 0.0);
+    assert!(!nb.complete_within(&moved, 1.5));
+    assert!(
+        !nb.complete_within(&moved[1..], 1.5),
+        "another particle count"
+    );
+    assert!(!nb.complete_within(&pos, 3.5), "a radius beyond the cutoff");
+}
