@@ -269,6 +269,27 @@ pub fn row_selected(p: [&str; 5], r: &MetricRow) -> bool {
         && resolution_matches(p[4], &r.resolution)
 }
 
+/// Whether the entry `t` bounds the row `r` (an entry with `closure = "best"` bounds the
+/// rows of every closure: on the rows of one run it scores that run's closure).
+pub fn applies(t: &Tolerance, r: &MetricRow) -> bool {
+    let closure = if t.closure == BEST_CLOSURE {
+        "*"
+    } else {
+        t.closure.as_str()
+    };
+    row_matches(t, closure, r)
+}
+
+/// Whether the row `r` is within the bound of `t` (a NaN never is).
+pub fn within(t: &Tolerance, r: &MetricRow) -> bool {
+    let v = measured(&t.kind, r);
+    let ok = match t.kind.as_str() {
+        "abs" | "rel" => v.abs() <= t.bound,
+        _ => v <= t.bound,
+    };
+    ok && !v.is_nan()
+}
+
 /// `t` over the rows whose closure matches `closure` (a name or `*`).
 fn score(rows: &[MetricRow], t: &Tolerance, closure: &str) -> Outcome {
     let mut o = Outcome {
@@ -286,11 +307,7 @@ fn score(rows: &[MetricRow], t: &Tolerance, closure: &str) -> Outcome {
         {
             o.worst = Some(v);
         }
-        let ok = match t.kind.as_str() {
-            "abs" | "rel" => v.abs() <= t.bound,
-            _ => v <= t.bound,
-        };
-        if !ok || v.is_nan() {
+        if !within(t, r) {
             o.violations.push(Violation {
                 case: r.case.clone(),
                 closure: r.closure.clone(),

@@ -23,6 +23,7 @@ pub mod noise;
 pub mod output;
 pub mod plots;
 pub mod potential_flow_checks;
+pub mod progress;
 pub mod report;
 pub mod report_dam_break;
 pub mod report_landslide;

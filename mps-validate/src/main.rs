@@ -6,6 +6,7 @@
 //!                         [--resolution paper|F] [--end-time S] [--ppe-tol TOL] [--out DIR]
 //!                         [--snapshots none|vtu|csv] [--snapshot-every S]
 //!                         [--checkpoint-every S] [--restart FILE] [--strict-domain]
+//!                         [--force] [--tolerances FILE]
 //! mps-validate report [--out reports] [--resolution paper|F] [--end-time S]
 //!                     [--nightly | --profile default|nightly|smoke] [--shard K/N]
 //!                     [--jobs J] [--threads-per-run T] [--check [--tolerances FILE]]
@@ -24,21 +25,43 @@
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use mps_cases::casefile;
-use mps_cases::{case_by_id, run_case_with, Case, RunControl, RunOptions, SnapshotFormat};
+use mps_cases::{case_by_id, Case, RunControl, RunOptions, SnapshotFormat};
 use mps_core::linalg::LinearSolverKind;
 use mps_core::{ClosureSpec, OperatorVariant};
-use mps_validate::output::{self, metrics_csv, probe_csv, write_atomic, MetricRow};
+use mps_validate::output::{self, MetricRow};
 use mps_validate::report::{ExecOptions, Profile, ReportSpec};
 use mps_validate::shard::Shard;
 use mps_validate::{check, fit, parse_resolution, report, scaling, status, usage, UsageError};
 use std::path::{Path, PathBuf};
 
 mod cli_history;
+mod cli_run;
 
-/// The shipped tolerances file.
+use cli_run::run_and_write;
+
+/// The shipped tolerances file (found in the workspace this binary was built from).
 const TOLERANCES: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tolerances.toml");
 /// The shipped noise floors, beside the tolerances.
 const NOISE_FLOORS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/noise_floors.toml");
+
+/// A shipped file when its option is not given: `built` (the file in the workspace the
+/// binary was built from) when it exists, else `rel` under the current directory when that
+/// exists (a binary moved beside a checkout), else `built` (whose error names it).
+fn shipped(given: Option<PathBuf>, built: &str, rel: &str) -> PathBuf {
+    given.unwrap_or_else(|| {
+        let b = PathBuf::from(built);
+        if !b.exists() && Path::new(rel).is_file() {
+            PathBuf::from(rel)
+        } else {
+            b
+        }
+    })
+}
+
+/// `--tolerances`, or the shipped file.
+fn tolerances_path(given: Option<PathBuf>) -> PathBuf {
+    shipped(given, TOLERANCES, "mps-validate/tolerances.toml")
+}
 
 #[derive(Parser)]
 #[command(
@@ -54,6 +77,18 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Run one case and write DIR/metrics.csv and DIR/probes/*.csv.
+    ///
+    /// Before the first step one line on stderr describes the run (particles by kind,
+    /// spacing l0, end time, first time step and its limit, closure, PPE solver); then the
+    /// progress (a bar on a terminal, a plain line at most every 10 s otherwise, interval in
+    /// seconds set by MPS_PROGRESS_EVERY); at the end stdout gets the verdict table: every
+    /// metric with its reference, relative error, the bound of the tolerances file that
+    /// applies and pass / FAIL / target-miss / - (no bound). The verdict does not change the
+    /// exit status (`check` and `report --check` gate).
+    ///
+    /// Threads: the run uses RAYON_NUM_THREADS threads (default: one per core), e.g.
+    /// `RAYON_NUM_THREADS=1 mps-validate run still-water`; the results are bit-identical for
+    /// every thread count.
     Run {
         /// Case name (still-water, solitary-wall = the H/h sweep, solitary-wall-eq30,
         /// solitary-flume, solitary-slope, landslide; hump-rest, solitary-wall-exact and
@@ -126,6 +161,10 @@ enum Command {
         /// of the same run always replaces its own outputs).
         #[arg(long)]
         force: bool,
+        /// Tolerances file whose bounds the verdict table shows
+        /// [default: mps-validate/tolerances.toml in the workspace this binary was built from]
+        #[arg(long, value_name = "FILE")]
+        tolerances: Option<PathBuf>,
     },
     /// Power-law fit R/h = a (H/h)^b over the solitary-wall sweep, beside the paper's Eq. 32.
     /// Reads DIR/metrics.csv when it holds the sweep for this closure, variant and resolution;
@@ -194,16 +233,17 @@ enum Command {
         /// Runs at once (default: the number of cores / --threads-per-run).
         #[arg(long)]
         jobs: Option<usize>,
-        /// Threads of each run (default 1).
+        /// Rayon threads of each run (the results are the same bits for any count).
         #[arg(long, default_value_t = 1)]
         threads_per_run: usize,
         /// Exit non-zero when a metric violates a gate of the tolerances file (targets,
         /// `gate = false`, are listed as MISS lines and never fail).
         #[arg(long)]
         check: bool,
-        /// Tolerances file for --check.
-        #[arg(long, default_value = TOLERANCES)]
-        tolerances: PathBuf,
+        /// Tolerances file for --check
+        /// [default: mps-validate/tolerances.toml in the workspace this binary was built from]
+        #[arg(long, value_name = "FILE")]
+        tolerances: Option<PathBuf>,
     },
     /// Combine finished shard directories (`report --shard K/N --out DIR`) into one report,
     /// the same as an unsharded `report` would write.
@@ -218,9 +258,10 @@ enum Command {
         /// `gate = false`, are listed as MISS lines and never fail).
         #[arg(long)]
         check: bool,
-        /// Tolerances file for --check.
-        #[arg(long, default_value = TOLERANCES)]
-        tolerances: PathBuf,
+        /// Tolerances file for --check
+        /// [default: mps-validate/tolerances.toml in the workspace this binary was built from]
+        #[arg(long, value_name = "FILE")]
+        tolerances: Option<PathBuf>,
     },
     /// Check an existing metrics.csv against the tolerances file (exit non-zero on a
     /// violation of a gate, naming every violating metric; targets, `gate = false`, are
@@ -229,9 +270,10 @@ enum Command {
         /// The metrics table.
         #[arg(long, default_value = "reports/metrics.csv")]
         metrics: PathBuf,
-        /// Tolerances file.
-        #[arg(long, default_value = TOLERANCES)]
-        tolerances: PathBuf,
+        /// Tolerances file
+        /// [default: mps-validate/tolerances.toml in the workspace this binary was built from]
+        #[arg(long, value_name = "FILE")]
+        tolerances: Option<PathBuf>,
     },
     /// Compare two reports: every metric in both with its relative change, flagged where it
     /// exceeds the metric's noise floor; the rows only in one side; every gate and target
@@ -243,12 +285,14 @@ enum Command {
         old: PathBuf,
         /// The new report: a metrics.csv or a report directory.
         new: PathBuf,
-        /// Tolerances file whose gates and targets are scored on both sides.
-        #[arg(long, default_value = TOLERANCES)]
-        tolerances: PathBuf,
-        /// Noise-floors file.
-        #[arg(long, default_value = NOISE_FLOORS)]
-        floors: PathBuf,
+        /// Tolerances file whose gates and targets are scored on both sides
+        /// [default: mps-validate/tolerances.toml in the workspace this binary was built from]
+        #[arg(long, value_name = "FILE")]
+        tolerances: Option<PathBuf>,
+        /// Noise-floors file
+        /// [default: mps-validate/noise_floors.toml in the workspace this binary was built from]
+        #[arg(long, value_name = "FILE")]
+        floors: Option<PathBuf>,
         /// Write diff.md, diff.csv and diff_gates.csv here.
         #[arg(long)]
         out: Option<PathBuf>,
@@ -275,9 +319,10 @@ enum Command {
         /// Draw the trend figures (and an index.md listing them) into this directory.
         #[arg(long)]
         plot: Option<PathBuf>,
-        /// Tolerances file whose entries --plot draws.
-        #[arg(long, default_value = TOLERANCES)]
-        tolerances: PathBuf,
+        /// Tolerances file whose entries --plot draws
+        /// [default: mps-validate/tolerances.toml in the workspace this binary was built from]
+        #[arg(long, value_name = "FILE")]
+        tolerances: Option<PathBuf>,
         /// Record this metrics.csv (or report directory) as the night --date.
         #[arg(long)]
         record: Option<PathBuf>,
@@ -346,71 +391,6 @@ fn run_check(metrics: &Path, tols: &[check::Tolerance], tol_path: &Path) -> Resu
     Ok(())
 }
 
-/// Runs one case (or sweep), appends the sweep fit when the run has `R_over_h[H/h=..]`
-/// points, and writes `out/metrics.csv` and `out/probes/*.csv`. Returns the rows and the
-/// run's error, if it stopped early.
-fn run_and_write(
-    case: &dyn Case,
-    opts: &RunOptions,
-    control: &RunControl,
-    res_label: &str,
-    out: &std::path::Path,
-    force: bool,
-) -> Result<(Vec<MetricRow>, Option<String>)> {
-    let identity = format!(
-        "case = \"{}\"\nclosure = \"{}\"\nvariant = \"{}\"\nresolution = \"{res_label}\"\n",
-        case.id(),
-        opts.closure.slug(),
-        opts.variant.slug()
-    );
-    output::claim_run_dir(out, &identity, force).map_err(usage)?;
-    let bar = report::run_bar(&format!(
-        "{} {} {}",
-        case.id(),
-        opts.closure.slug(),
-        opts.variant.slug()
-    ));
-    // The run executes inside a thread pool (RAYON_NUM_THREADS threads), so the solver's
-    // parallel loops start on a worker: called from outside a pool, every loop is injected
-    // into the global pool while the caller blocks (two context switches per loop, about
-    // 20 loops per step).
-    let pool = rayon::ThreadPoolBuilder::new()
-        .build()
-        .context("building the thread pool")?;
-    let mut outp = pool
-        .install(|| run_case_with(case, opts, control, |t, end| report::tick(&bar, t, end)))
-        .with_context(|| format!("running {}", case.id()))?;
-    bar.finish();
-    if let Some(e) = &outp.error {
-        eprintln!("warning: the run stopped early: {e}");
-    }
-    if let Some(w) = status::escape_warning(&outp.metrics) {
-        eprintln!("warning: {w}");
-    }
-    let fit = fit::fit_metrics(&outp.metrics);
-    outp.metrics.extend(fit);
-    let rows: Vec<MetricRow> = outp
-        .metrics
-        .iter()
-        .map(|m| MetricRow {
-            case: case.id().into(),
-            closure: opts.closure.slug().into(),
-            variant: opts.variant.slug().into(),
-            resolution: res_label.to_string(),
-            metric: m.clone(),
-        })
-        .collect();
-    write_atomic(&out.join("metrics.csv"), &metrics_csv(&rows)?)?;
-    for t in &outp.tables {
-        write_atomic(
-            &out.join("probes").join(format!("{}.csv", t.name)),
-            &probe_csv(t)?,
-        )?;
-    }
-    write_atomic(&out.join("timings.csv"), outp.timings.csv().as_bytes())?;
-    Ok((rows, outp.error))
-}
-
 /// `bail!` for a wrong use of the command line ([`UsageError`]: exit status 2).
 macro_rules! usage_bail {
     ($($arg:tt)*) => {
@@ -447,6 +427,7 @@ fn real_main() -> Result<()> {
             restart,
             strict_domain,
             force,
+            tolerances,
         } => {
             // A case file runs with its own closure and variant unless the options say
             // otherwise; a built-in case with none / higher-order.
@@ -573,12 +554,11 @@ fn real_main() -> Result<()> {
             };
             let (rows, error) =
                 run_and_write(case.as_ref(), &opts, &control, &res_label, &out, force)?;
-            for r in &rows {
-                println!(
-                    "{:<32} {:>14.6e} {}",
-                    r.metric.metric, r.metric.value, r.metric.unit
-                );
-            }
+            let tol_path = tolerances_path(tolerances);
+            print!(
+                "{}",
+                cli_run::verdict_table(&rows, &check::load(&tol_path), &tol_path)
+            );
             println!("wrote {}", out.join("metrics.csv").display());
             match error {
                 Some(e) => bail!("run failed: {e} (partial results written)"),
@@ -735,6 +715,7 @@ fn real_main() -> Result<()> {
                 Some(j) => j,
                 None => (exec.jobs / threads_per_run).max(1),
             };
+            let tolerances = tolerances_path(tolerances);
             let tols = load_tolerances(check, &tolerances)?;
             output::prepare_out_dir(&out).map_err(usage)?;
             report::report(&out, &spec, &exec)?;
@@ -753,6 +734,7 @@ fn real_main() -> Result<()> {
             check,
             tolerances,
         } => {
+            let tolerances = tolerances_path(tolerances);
             let tols = load_tolerances(check, &tolerances)?;
             output::prepare_out_dir(&out)?;
             report::merge(&dirs, &out)?;
@@ -765,6 +747,7 @@ fn real_main() -> Result<()> {
             metrics,
             tolerances,
         } => {
+            let tolerances = tolerances_path(tolerances);
             let tols = check::load(&tolerances)?;
             run_check(&metrics, &tols, &tolerances)
         }
@@ -774,7 +757,13 @@ fn real_main() -> Result<()> {
             tolerances,
             floors,
             out,
-        } => cli_history::diff_cmd(&old, &new, &tolerances, &floors, out.as_deref()),
+        } => cli_history::diff_cmd(
+            &old,
+            &new,
+            &tolerances_path(tolerances),
+            &shipped(floors, NOISE_FLOORS, "mps-validate/noise_floors.toml"),
+            out.as_deref(),
+        ),
         Command::History {
             file,
             metric,
@@ -798,7 +787,7 @@ fn real_main() -> Result<()> {
             date,
             commit,
             plot,
-            tolerances,
+            tolerances: tolerances_path(tolerances),
         }),
     }
 }

@@ -23,9 +23,10 @@ use crate::doc::{Block, Doc};
 use crate::output::{metrics_csv, write_atomic, MetricRow};
 use crate::plots::{field_plot, vector_plot};
 use crate::potential_flow_checks::POTENTIAL_FLOW_CHECKS;
+use crate::progress::ReportProgress;
 use crate::shard::{Manifest, ManifestRun, Shard, MANIFEST_FORMAT};
 use anyhow::{bail, Context, Result};
-use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
+use indicatif::ProgressBar;
 pub use mps_cases::combine_sweep;
 use mps_cases::probes::ProbeTable;
 use mps_cases::{case_by_id, member_file_suffix, run_case, Case, Metric, RunOptions, RunOutput};
@@ -36,23 +37,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
-/// A progress bar for one run (time in s of simulated time, with ETA).
-pub fn run_bar(name: &str) -> ProgressBar {
-    let b = ProgressBar::new(1000);
-    b.set_style(
-        ProgressStyle::with_template("{prefix:<40} [{bar:30}] {msg} ETA {eta}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar())
-            .progress_chars("=> "),
-    );
-    b.set_prefix(name.to_string());
-    b
-}
-
-/// Updates a run bar from simulated time `t` of `end`.
-pub fn tick(bar: &ProgressBar, t: f64, end: f64) {
-    bar.set_position(((t / end) * 1000.0).round() as u64);
-    bar.set_message(format!("t = {t:.3}/{end:.3} s"));
-}
+pub use crate::progress::{run_bar, tick};
 
 /// Which matrix a report runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -267,6 +252,26 @@ pub struct Unit {
     pub cost: f64,
 }
 
+impl Unit {
+    /// The run for people: `still-water none higher-order paper`, a sweep member with its
+    /// suffix (`solitary-wall none higher-order paper [H/h=0.40]`).
+    pub fn label(&self, res_label: &str) -> String {
+        let k = &self.key;
+        let mut s = format!(
+            "{} {} {} {}",
+            k.case,
+            k.closure.slug(),
+            k.variant.slug(),
+            k.res_label(res_label)
+        );
+        if let Some((_, suffix)) = &self.member {
+            s.push(' ');
+            s.push_str(suffix);
+        }
+        s
+    }
+}
+
 /// The runs of a spec's matrix, in report order (builds every scene once to hash its
 /// parameters).
 pub fn units(spec: &ReportSpec) -> Result<Vec<Unit>> {
@@ -363,18 +368,19 @@ impl Default for ExecOptions {
     }
 }
 
-/// Runs (or loads from `<out>/runs/`) one unit.
+/// Runs (or loads from `<out>/runs/`) one unit. Returns the run's early-stop error and its
+/// wall time in s (`None` when it was reused).
 fn execute_unit(
     out: &Path,
     u: &Unit,
     spec: &ReportSpec,
     bar: &ProgressBar,
-) -> Result<(Option<String>, bool)> {
+) -> Result<(Option<String>, Option<f64>)> {
+    let started = Instant::now();
     let d = cache::dir(out, &u.dir);
     let key = cache::key(&u.id);
     if let Some(o) = cache::load(&d, Some(&key)) {
-        bar.finish_with_message("cached");
-        return Ok((o.error, false));
+        return Ok((o.error, None));
     }
     let case = case_by_id(u.key.case)?;
     let member: Box<dyn Case> = match &u.member {
@@ -395,9 +401,8 @@ fn execute_unit(
     };
     let o = run_case(member.as_ref(), &opts, |t, e| tick(bar, t, e))
         .with_context(|| format!("run {}", u.dir))?;
-    bar.finish();
     cache::store(&d, &key, &rows_of(&u.key, &spec.res_label, &o.metrics), &o)?;
-    Ok((o.error, true))
+    Ok((o.error, Some(started.elapsed().as_secs_f64())))
 }
 
 /// Runs the shard `exec.shard` of the spec's matrix into `<out>/runs/` (reusing stored runs
@@ -405,6 +410,7 @@ fn execute_unit(
 /// runs this call computed (the others were reused from the cache).
 pub fn execute(out: &Path, spec: &ReportSpec, exec: &ExecOptions) -> Result<(Manifest, usize)> {
     let started = Instant::now();
+    eprintln!("report: building every scene of the matrix (to hash its parameters)");
     let all = units(spec)?;
     let mut mine: Vec<&Unit> = all.iter().filter(|u| exec.shard.owns(&u.id)).collect();
     // Longest first: the makespan of a greedy schedule is then within 4/3 of the optimum.
@@ -415,19 +421,18 @@ pub fn execute(out: &Path, spec: &ReportSpec, exec: &ExecOptions) -> Result<(Man
         std::fs::remove_file(&manifest_path)
             .with_context(|| format!("removing the old {}", manifest_path.display()))?;
     }
-    let mp = MultiProgress::new();
-    let total = mp.add(ProgressBar::new(mine.len() as u64));
-    total.set_style(
-        ProgressStyle::with_template(
-            "overall {pos}/{len} runs [{bar:30}] elapsed {elapsed} ETA {eta}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    let jobs = exec.jobs.clamp(1, mine.len().max(1));
+    eprintln!(
+        "report: {} runs ({} of the matrix), {jobs} at once x {} thread(s)",
+        mine.len(),
+        all.len(),
+        exec.threads_per_run.max(1)
     );
+    let progress = ReportProgress::new(mine.len(), mine.iter().map(|u| u.cost).sum(), jobs);
     let next = AtomicUsize::new(0);
     let computed = AtomicUsize::new(0);
     let errors: Mutex<Vec<anyhow::Error>> = Mutex::new(Vec::new());
     let warnings: Mutex<Vec<String>> = Mutex::new(Vec::new());
-    let jobs = exec.jobs.clamp(1, mine.len().max(1));
     std::thread::scope(|s| {
         for _ in 0..jobs {
             s.spawn(|| {
@@ -444,18 +449,20 @@ pub fn execute(out: &Path, spec: &ReportSpec, exec: &ExecOptions) -> Result<(Man
                         return;
                     }
                 };
+                let bar = progress.slot();
                 loop {
                     let i = next.fetch_add(1, Ordering::Relaxed);
                     if i >= order.len() || !errors.lock().unwrap().is_empty() {
                         break;
                     }
                     let u = mine[order[i]];
-                    let bar = mp.add(run_bar(&u.dir));
+                    progress.start(&bar, &u.dir);
                     match pool.install(|| execute_unit(out, u, spec, &bar)) {
-                        Ok((warning, fresh)) => {
-                            if fresh {
+                        Ok((warning, wall)) => {
+                            if wall.is_some() {
                                 computed.fetch_add(1, Ordering::Relaxed);
                             }
+                            progress.finished(&u.label(&spec.res_label), u.cost, wall);
                             if let Some(w) = warning {
                                 warnings
                                     .lock()
@@ -465,13 +472,11 @@ pub fn execute(out: &Path, spec: &ReportSpec, exec: &ExecOptions) -> Result<(Man
                         }
                         Err(e) => errors.lock().unwrap().push(e),
                     }
-                    bar.finish_and_clear();
-                    total.inc(1);
                 }
             });
         }
     });
-    total.finish_and_clear();
+    progress.finish();
     if let Some(e) = errors.into_inner().unwrap().into_iter().next() {
         return Err(e);
     }

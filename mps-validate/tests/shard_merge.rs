@@ -95,6 +95,28 @@ fn three_shards_merged_equal_one_unsharded_run() {
     );
     let stdout = String::from_utf8_lossy(&st.stdout);
     assert!(stdout.contains("report written to"), "{stdout}");
+    // Without a terminal (stderr piped) the report prints one plain line per finished run,
+    // `[k/N] case closure variant resolution [member] 14.3 s`, numbered 1..N, and no bar.
+    let stderr = String::from_utf8_lossy(&st.stderr);
+    let done: Vec<&str> = stderr.lines().filter(|l| l.starts_with('[')).collect();
+    let n = mps_validate::shard::Manifest::read(&full)
+        .expect("manifest")
+        .runs
+        .len();
+    assert_eq!(done.len(), n, "one line per run: {stderr}");
+    for (k, l) in done.iter().enumerate() {
+        assert!(l.starts_with(&format!("[{}/{n}] ", k + 1)), "{l}");
+        assert!(l.ends_with(" s"), "a computed run shows its wall time: {l}");
+    }
+    assert!(
+        done.iter()
+            .any(|l| l.contains("] still-water none higher-order 0.5 ")),
+        "{stderr}"
+    );
+    assert!(
+        !stderr.contains('\r') && !stderr.contains("\x1b["),
+        "no bar drawn"
+    );
     let md = read(&full.join("index.md"));
     assert!(
         md.contains("Report wall time:") && md.contains("runs computed by this report"),
@@ -200,6 +222,13 @@ fn three_shards_merged_equal_one_unsharded_run() {
     for ((k, d), child) in (1..=3).zip(&dirs).zip(children) {
         let o = child.wait_with_output().expect("shard finishes");
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        // Every run of a seeded shard is reused: its plain line says so.
+        let err = String::from_utf8_lossy(&o.stderr);
+        let done: Vec<&str> = err.lines().filter(|l| l.starts_with('[')).collect();
+        assert!(
+            !done.is_empty() && done.iter().all(|l| l.ends_with(" cached")),
+            "shard {k}: {err}"
+        );
         let m = mps_validate::shard::Manifest::read(d).expect("manifest");
         assert!(!m.runs.is_empty(), "shard {k} has runs");
         assert!(!d.join("index.md").exists(), "a shard does not render");
