@@ -58,6 +58,6 @@ fn committed_wall_sweeps_are_scored_on_the_fourteen_points() {
         }
         scored += 1;
     }
-    // Four closures at paper resolution, closure none at x2, the Eq. 30 twin.
-    assert!(scored >= 6, "scored {scored} sweeps");
+    // Four closures at paper resolution and the Eq. 30 twin (the x2 sweep is nightly).
+    assert!(scored >= 5, "scored {scored} sweeps");
 }
