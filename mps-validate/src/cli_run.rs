@@ -32,11 +32,18 @@ pub fn run_and_write(
         opts.variant.slug()
     );
     output::claim_run_dir(out, &identity, force).map_err(usage)?;
+    // A sweep's progress is the summed simulated time of its members.
+    let members = case.sweep().len();
     let mut progress = RunProgress::new(&format!(
-        "{} {} {}",
+        "{} {} {}{}",
         case.id(),
         opts.closure.slug(),
-        opts.variant.slug()
+        opts.variant.slug(),
+        if members > 0 {
+            format!(" (sweep of {members}, summed time)")
+        } else {
+            String::new()
+        }
     ));
     if let Some(line) = describe(case, opts, res_label, control.max_particles) {
         // A restart is checked against its checkpoint when the run starts (a refusal is a
@@ -174,7 +181,8 @@ pub fn describe(
     ))
 }
 
-/// A number for people: integers as integers, 6 significant digits otherwise.
+/// A number for people: integers as integers, 6 significant digits otherwise (trailing
+/// zeros dropped).
 pub fn num(v: f64) -> String {
     if !v.is_finite() {
         return format!("{v}");
@@ -186,8 +194,14 @@ pub fn num(v: f64) -> String {
     if (1e-3..1e6).contains(&a) {
         let digits = (5 - a.log10().floor() as i32).max(0) as usize;
         let s = format!("{v:.digits$}");
+        // Trailing zeros go, but a non-integer keeps its point (1963.0, not 1963).
         if s.contains('.') {
-            s.trim_end_matches('0').trim_end_matches('.').to_string()
+            let t = s.trim_end_matches('0');
+            if t.ends_with('.') {
+                format!("{t}0")
+            } else {
+                t.to_string()
+            }
         } else {
             s
         }
@@ -300,4 +314,20 @@ pub fn verdict_table(rows: &[MetricRow], tols: &Result<Vec<Tolerance>>, tol_path
         Err(e) => s.push_str(&format!("bounds not shown: {e:#}\n")),
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::num;
+
+    #[test]
+    fn numbers_for_people() {
+        assert_eq!(num(3453.0), "3453");
+        assert_eq!(num(0.0), "0");
+        assert_eq!(num(1963.0004), "1963.0");
+        assert_eq!(num(0.02), "0.02");
+        assert_eq!(num(0.00170874), "0.00170874");
+        assert_eq!(num(5.1099e-4), "5.1099e-4");
+        assert_eq!(num(2.5e7 + 0.5), "2.5000e7");
+    }
 }
