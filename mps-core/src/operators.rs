@@ -48,6 +48,19 @@ pub enum GradientForm {
     Difference,
 }
 
+impl GradientForm {
+    /// The pressure bracket of pair `(i, j)` that multiplies `r_ij w / r^2` (see the variants).
+    #[inline(always)]
+    fn bracket(self, pressure: &[Real], p_hat: &[Real], i: usize, j: usize) -> Real {
+        match self {
+            GradientForm::Standard => pressure[j] - p_hat[i],
+            GradientForm::Cmps => (pressure[i] + pressure[j]) - (p_hat[i] + p_hat[j]),
+            GradientForm::PaperEq6 => (pressure[i] + pressure[j]) - 2.0 * p_hat[i],
+            GradientForm::Difference => pressure[j] - pressure[i],
+        }
+    }
+}
+
 /// Number density `n_i` (Eq. 5) of every particle over every neighbour kind, radius `re`.
 pub fn number_density_into(nb: &Neighbours, re: Real, out: &mut [Real]) {
     number_density_with_into::<Standard>(nb, re, out);
@@ -161,12 +174,7 @@ pub fn pressure_gradient_ext_into(
         if kind[i] == ParticleKind::Fluid {
             pairs.for_each(i, |j, rij, r| {
                 if with_dummies || kind[j] != ParticleKind::Dummy {
-                    let b = match form {
-                        GradientForm::Standard => pressure[j] - p_hat[i],
-                        GradientForm::Cmps => (pressure[i] + pressure[j]) - (p_hat[i] + p_hat[j]),
-                        GradientForm::PaperEq6 => (pressure[i] + pressure[j]) - 2.0 * p_hat[i],
-                        GradientForm::Difference => pressure[j] - pressure[i],
-                    };
+                    let b = form.bracket(pressure, p_hat, i, j);
                     s += rij * (b * Standard::w(r, re) / (r * r));
                 }
             });
@@ -235,12 +243,7 @@ pub fn corrected_pressure_gradient_into(
             let mut cm = Matrix2::zeros();
             pairs.for_each(i, |j, rij, r| {
                 if with_dummies || kind[j] != ParticleKind::Dummy {
-                    let b = match form {
-                        GradientForm::Standard => pressure[j] - p_hat[i],
-                        GradientForm::Cmps => (pressure[i] + pressure[j]) - (p_hat[i] + p_hat[j]),
-                        GradientForm::PaperEq6 => (pressure[i] + pressure[j]) - 2.0 * p_hat[i],
-                        GradientForm::Difference => pressure[j] - pressure[i],
-                    };
+                    let b = form.bracket(pressure, p_hat, i, j);
                     let w = Standard::w(r, re);
                     s += rij * (b * w / (r * r));
                     if r > 0.0 {
