@@ -46,46 +46,24 @@ pub fn surface_bins(sim: &Simulation, ok: &[bool], nb: usize, depth: Real) -> Ve
 /// ([`connected_fluid_by_grid`], the naive twin). The reached set is the connected component
 /// of the seed either way, whatever the order of the candidates.
 pub fn connected_fluid(sim: &Simulation) -> Vec<bool> {
-    let p = &sim.particles;
-    let link = 1.5 * sim.params.l0;
-    let nb = &sim.neighbours;
-    if !nb.complete_within(&p.pos, link) {
+    let (p, nb) = (&sim.particles, &sim.neighbours);
+    if !nb.complete_within(&p.pos, 1.5 * sim.params.l0) {
         return connected_fluid_by_grid(sim);
     }
-    let n0 = sim.reference.number_density.n0;
-    let mut ok = vec![false; p.len()];
-    let eligible =
-        |i: usize| p.kind[i] == ParticleKind::Fluid && p.n.get(i).map_or(true, |&n| n >= 0.5 * n0);
-    let seed = (0..p.len())
-        .filter(|&i| p.kind[i] == ParticleKind::Fluid && eligible(i))
-        .min_by(|&a, &b| p.pos[a].y.total_cmp(&p.pos[b].y).then(a.cmp(&b)));
-    let Some(seed) = seed else { return ok };
-    let mut stack = vec![seed];
-    ok[seed] = true;
-    while let Some(i) = stack.pop() {
-        for &j in &nb.j[nb.range(i)] {
-            let j = j as usize;
-            if !ok[j] && eligible(j) && (p.pos[j] - p.pos[i]).norm() <= link {
-                ok[j] = true;
-                stack.push(j);
-            }
-        }
-    }
-    ok
+    flood_fill(sim, |i, visit| {
+        nb.j[nb.range(i)].iter().for_each(|&j| visit(j as usize))
+    })
 }
 
 /// [`connected_fluid`] with a cell grid of link length built from the positions.
 pub fn connected_fluid_by_grid(sim: &Simulation) -> Vec<bool> {
     let p = &sim.particles;
-    let l0 = sim.params.l0;
-    let n0 = sim.reference.number_density.n0;
-    let link = 1.5 * l0;
+    let link = 1.5 * sim.params.l0;
     let fluid: Vec<usize> = (0..p.len())
         .filter(|&i| p.kind[i] == ParticleKind::Fluid)
         .collect();
-    let mut ok = vec![false; p.len()];
     if fluid.is_empty() {
-        return ok;
+        return vec![false; p.len()];
     }
     let (mut x_lo, mut y_lo) = (Real::INFINITY, Real::INFINITY);
     let (mut x_hi, mut y_hi) = (Real::NEG_INFINITY, Real::NEG_INFINITY);
@@ -111,29 +89,44 @@ pub fn connected_fluid_by_grid(sim: &Simulation) -> Vec<bool> {
         next[i] = head[cy * nx + cx];
         head[cy * nx + cx] = i;
     }
-    let eligible = |i: usize| p.n.get(i).map_or(true, |&n| n >= 0.5 * n0);
-    let seed = fluid
-        .iter()
-        .copied()
+    flood_fill(sim, |i, visit| {
+        let (cx, cy) = cell(p.pos[i]);
+        for gy in cy.saturating_sub(1)..=(cy + 1).min(ny - 1) {
+            for gx in cx.saturating_sub(1)..=(cx + 1).min(nx - 1) {
+                let mut j = head[gy * nx + gx];
+                while j != usize::MAX {
+                    visit(j);
+                    j = next[j];
+                }
+            }
+        }
+    })
+}
+
+/// The flood fill of [`connected_fluid`] from its seed (the lowest eligible fluid particle,
+/// the first by index on a tie); `candidates(i, visit)` calls `visit(j)` for a superset of the
+/// particles within the link length of `i`, in any order (the reached set does not depend on
+/// it).
+fn flood_fill(sim: &Simulation, candidates: impl Fn(usize, &mut dyn FnMut(usize))) -> Vec<bool> {
+    let p = &sim.particles;
+    let link = 1.5 * sim.params.l0;
+    let n0 = sim.reference.number_density.n0;
+    let eligible =
+        |i: usize| p.kind[i] == ParticleKind::Fluid && p.n.get(i).map_or(true, |&n| n >= 0.5 * n0);
+    let mut ok = vec![false; p.len()];
+    let seed = (0..p.len())
         .filter(|&i| eligible(i))
         .min_by(|&a, &b| p.pos[a].y.total_cmp(&p.pos[b].y).then(a.cmp(&b)));
     let Some(seed) = seed else { return ok };
     let mut stack = vec![seed];
     ok[seed] = true;
     while let Some(i) = stack.pop() {
-        let (cx, cy) = cell(p.pos[i]);
-        for gy in cy.saturating_sub(1)..=(cy + 1).min(ny - 1) {
-            for gx in cx.saturating_sub(1)..=(cx + 1).min(nx - 1) {
-                let mut j = head[gy * nx + gx];
-                while j != usize::MAX {
-                    if !ok[j] && eligible(j) && (p.pos[j] - p.pos[i]).norm() <= link {
-                        ok[j] = true;
-                        stack.push(j);
-                    }
-                    j = next[j];
-                }
+        candidates(i, &mut |j| {
+            if !ok[j] && eligible(j) && (p.pos[j] - p.pos[i]).norm() <= link {
+                ok[j] = true;
+                stack.push(j);
             }
-        }
+        });
     }
     ok
 }

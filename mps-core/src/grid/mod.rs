@@ -437,7 +437,7 @@ impl Neighbours {
     /// than the list's cutoff then.
     pub fn complete_within(&self, pos: &[Vec2], r: Real) -> bool {
         let slack = 0.5 * (self.re_max + self.skin - r);
-        if self.build_pos.len() != pos.len() || self.len() != pos.len() || !(slack > 0.0) {
+        if self.build_pos.len() != pos.len() || !(slack > 0.0) {
             return false;
         }
         let lim2 = slack * slack * (1.0 - 1e-9);
