@@ -2,7 +2,7 @@
 //! kind of bad input gives one error naming the field path and the expectation; random
 //! mutations of a valid file never panic; a shipped file runs.
 
-use mps_cases::casefile::{self, CaseFile, CaseFileError};
+use mps_cases::casefile::{self, CaseFile};
 use mps_cases::landslide::Landslide;
 use mps_cases::solitary::SolitaryVelocity;
 use mps_cases::solitary_slope::SolitarySlope;
@@ -13,8 +13,9 @@ use mps_core::{ClosureSpec, OperatorVariant};
 use proptest::prelude::*;
 use std::path::Path;
 
-mod common;
-use common::assert_exact_wave;
+#[allow(dead_code)]
+mod casefile_common;
+use casefile_common::{assert_err, base, load_err, replace, step_scene};
 
 fn shipped(name: &str) -> CaseFile {
     let path = casefile::shipped_dir().join(name);
@@ -145,40 +146,6 @@ fn shipped_files_build_the_builtin_scenes() {
         let b = builtin.build(1.0).unwrap();
         assert_same_scene(file, &a, &b);
     }
-}
-
-/// The valid base of the bad-input tests: the still-water tank in plain numbers (the shipped
-/// file as it was before it took resolution-dependent coordinates; the shipped file itself
-/// is checked against the built-in scene and mutated below).
-fn base() -> String {
-    std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/still-water-plain.toml"),
-    )
-    .unwrap()
-}
-
-/// Loads `text` as `bad.toml` and builds its scene; returns the error.
-fn load_err(text: &str) -> CaseFileError {
-    let r = casefile::from_str(text, "bad.toml", Path::new(".")).and_then(|c| c.build_scene(1.0));
-    match r {
-        Ok(_) => panic!("expected an error for:\n{text}"),
-        Err(e) => e,
-    }
-}
-
-/// Asserts the error names `path` and says `expect`, and prints as one line naming the file.
-fn assert_err(e: &CaseFileError, path: &str, expect: &str) {
-    assert_eq!(e.path, path, "wrong path in: {e}");
-    assert!(e.message.contains(expect), "'{expect}' missing in: {e}");
-    let line = e.to_string();
-    assert!(line.starts_with("bad.toml"), "{line}");
-    assert!(!line.contains('\n'), "not one line: {line}");
-    assert!(line.contains(path), "{line}");
-}
-
-fn replace(text: &str, from: &str, to: &str) -> String {
-    assert!(text.contains(from), "base file lacks '{from}'");
-    text.replacen(from, to, 1)
 }
 
 #[test]
@@ -583,40 +550,6 @@ fn a_shipped_file_runs_like_the_builtin_case() {
     let _ = (ClosureSpec::None, OperatorVariant::HigherOrder);
 }
 
-/// A stepped bed (a concave fluid corner at the step top, convex ones at its foot and in the
-/// tank corners) under both layering rules, with a CSV-driven box above the water.
-fn step_scene(layering: &str, dir: &Path) -> String {
-    std::fs::write(
-        dir.join("box.csv"),
-        "t [s],dx [m],dy [m]\n0,0,0\n0.5,0.05,0\n1,0.05,-0.02\n",
-    )
-    .unwrap();
-    format!(
-        r#"
-[domain]
-min = [-0.1, -0.1]
-max = [0.4, 0.5]
-[particles]
-spacing = 0.01
-[solver]
-end_time = 0.1
-[walls]
-layering = "{layering}"
-[[wall]]
-points = [[0.0, 0.35], [0.0, 0.0], [0.1, 0.0], [0.1, 0.05], [0.3, 0.05], [0.3, 0.35]]
-[[fluid]]
-kind = "rectangle"
-min = [0.0, 0.0]
-max = [0.3, 0.2]
-[[body]]
-polygon = [[0.12, 0.25], [0.18, 0.25], [0.18, 0.29], [0.12, 0.29]]
-[body.motion]
-kind = "csv"
-file = "box.csv"
-"#
-    )
-}
-
 #[test]
 fn generic_walls_complete_every_fluid_neighbourhood() {
     use mps_core::grid::Neighbours;
@@ -858,157 +791,4 @@ fn bad_coordinates_are_rejected() {
         panic!("expected an error at resolution 0.3")
     };
     assert_err(&e, "particles.spacing.cells", "expected 1 to");
-}
-
-/// `initial.velocity = "rest"` releases the solitary hump from rest: the same particles as
-/// the shipped wall file (the surface is the same Eq. 29 profile) with every velocity zero,
-/// while the default form moves them (the crest particles at about c H/(h + H)). An unknown
-/// form is refused with the three choices named.
-#[test]
-fn solitary_hump_released_from_rest() {
-    let text = std::fs::read_to_string(casefile::shipped_dir().join("solitary-wall.toml"))
-        .expect("shipped wall file");
-    let moving = casefile::from_str(&text, "bad.toml", Path::new("."))
-        .and_then(|c| c.build_scene(1.0))
-        .expect("wall scene");
-    let rest_text = replace(&text, "velocity = \"consistent\"", "velocity = \"rest\"");
-    let rest = casefile::from_str(&rest_text, "bad.toml", Path::new("."))
-        .and_then(|c| c.build_scene(1.0))
-        .expect("rest scene");
-    assert_eq!(moving.particles.len(), rest.particles.len());
-    let fastest = |s: &Scene| s.particles.vel.iter().map(|v| v.norm()).fold(0.0, f64::max);
-    assert!(fastest(&moving) > 0.5, "{}", fastest(&moving));
-    assert_eq!(fastest(&rest), 0.0);
-    let bad = replace(&text, "velocity = \"consistent\"", "velocity = \"still\"");
-    assert_err(&load_err(&bad), "initial.velocity", "\"rest\"");
-    // A hump at rest is no travelling solitary wave: H/h = 1.2 builds at rest, and is
-    // refused for the moving form (which breaks near H/h = 0.78).
-    let high = |form: &str| {
-        replace(
-            &replace(&text, "height = 0.2\n", "height = 0.6\n"),
-            "velocity = \"consistent\"",
-            &format!("velocity = \"{form}\""),
-        )
-    };
-    casefile::from_str(&high("rest"), "bad.toml", Path::new("."))
-        .and_then(|c| c.build_scene(1.0))
-        .expect("a high hump at rest builds");
-    assert_err(
-        &load_err(&high("consistent")),
-        "initial.height",
-        "H/h < 0.8",
-    );
-}
-
-/// `initial.velocity = "exact"` fills the tank with the exact solitary wave: every fluid
-/// particle lies below the exact surface and carries the exact velocity at its position
-/// (checked against `solitary_exact` directly, so the fill and the dispatch are tested, not
-/// the wave itself, which has its own tests); the surface is the exact wave's, so the particle
-/// count differs from the Eq. 29 fill (the exact wave is wider than sech^2 at the same H:
-/// at H/h = 0.4 it holds more water). Its height bound is the solver's range, H/h < 0.79.
-#[test]
-fn exact_solitary_start() {
-    let text = mps_cases::SOLITARY_WALL_EXACT_FILE;
-    let exact = casefile::from_str(text, "exact.toml", Path::new("."))
-        .and_then(|c| c.build_scene(1.0))
-        .expect("exact scene");
-    let checked = assert_exact_wave(&exact, (0.5, 0.2, 1.2), |_| true);
-    assert!(checked > 1400, "{checked} fluid particles");
-    let long_wave = casefile::from_str(
-        &replace(text, "velocity = \"exact\"", "velocity = \"consistent\""),
-        "lw.toml",
-        Path::new("."),
-    )
-    .and_then(|c| c.build_scene(1.0))
-    .expect("long-wave scene");
-    assert!(exact.particles.len() > long_wave.particles.len());
-    let high = replace(text, "height = 0.2\n", "height = 0.395\n");
-    assert_err(&load_err(&high), "initial.height", "H/h < 0.79");
-    let bad = replace(text, "velocity = \"exact\"", "velocity = \"fenton\"");
-    assert_err(&load_err(&bad), "initial.velocity", "\"exact\"");
-}
-
-/// The slope verification file is the shipped solitary-slope file with the exact wave: the
-/// same walls and dummies (bit for bit), every fluid particle under the exact surface with the
-/// exact velocity at its position, and fluid only on the fluid side of the slope.
-#[test]
-fn exact_solitary_start_on_the_slope() {
-    let exact = casefile::from_str(
-        mps_cases::SOLITARY_SLOPE_EXACT_FILE,
-        "slope-exact.toml",
-        Path::new("."),
-    )
-    .and_then(|c| c.build_scene(1.0))
-    .expect("exact slope scene");
-    let shipped = casefile::from_str(
-        mps_cases::solitary_slope::CASE_FILE,
-        "slope.toml",
-        Path::new("."),
-    )
-    .and_then(|c| c.build_scene(1.0))
-    .expect("shipped slope scene");
-    let solid = |s: &mps_cases::Scene| -> Vec<(u64, u64, String)> {
-        let p = &s.particles;
-        (0..p.len())
-            .filter(|&i| p.kind[i] != mps_core::ParticleKind::Fluid)
-            .map(|i| {
-                (
-                    p.pos[i].x.to_bits(),
-                    p.pos[i].y.to_bits(),
-                    format!("{:?}", p.kind[i]),
-                )
-            })
-            .collect()
-    };
-    assert_eq!(solid(&exact), solid(&shipped), "walls and dummies differ");
-    let x_toe = 3.0 - 1.0 / 60.0;
-    let checked = assert_exact_wave(&exact, (0.5, 0.2, 1.2), |r| r.y > r.x - x_toe);
-    assert!(checked > 1500, "{checked} fluid particles");
-}
-
-/// A body placed inside the fluid, or over the tank wall, is refused at load with its path
-/// and a site of the overlap; the same body above the water (the stepped scene) loads.
-#[test]
-fn bodies_overlapping_fluid_or_walls_are_rejected() {
-    let dir = std::env::temp_dir().join(format!("mps-casefile-overlap-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let good = step_scene("per-wall", &dir);
-    casefile::from_str(&good, "bad.toml", &dir)
-        .and_then(|c| c.build_scene(1.0))
-        .expect("the body above the water loads");
-    let above = "polygon = [[0.12, 0.25], [0.18, 0.25], [0.18, 0.29], [0.12, 0.29]]";
-    for (polygon, what) in [
-        // In the water (the fluid fills y < 0.2 m).
-        (
-            "polygon = [[0.12, 0.10], [0.18, 0.10], [0.18, 0.14], [0.12, 0.14]]",
-            "overlaps the fluid",
-        ),
-        // Across the right wall (x = 0.3 m) above the water.
-        (
-            "polygon = [[0.27, 0.25], [0.35, 0.25], [0.35, 0.29], [0.27, 0.29]]",
-            "overlaps a wall or dummy particle",
-        ),
-    ] {
-        let text = replace(&good, above, polygon);
-        let e = casefile::from_str(&text, "bad.toml", &dir)
-            .and_then(|c| c.build_scene(1.0))
-            .err()
-            .unwrap_or_else(|| panic!("accepted: {polygon}"));
-        assert_err(&e, "body[0]", what);
-        assert!(e.message.contains("spacings"), "{e}");
-    }
-    std::fs::remove_dir_all(&dir).unwrap();
-}
-
-/// A pressure probe in a scene without wall particles would read another particle: the
-/// still-water tank without its wall is refused at the probe.
-#[test]
-fn a_pressure_probe_without_walls_is_rejected() {
-    let text = replace(
-        &base(),
-        "[[wall]]\npoints = [[0.0, 0.302], [0.0, 0.0], [0.2, 0.0], [0.2, 0.302]]",
-        "",
-    );
-    let e = load_err(&text);
-    assert_err(&e, "probe[0]", "no wall particle");
 }
