@@ -130,7 +130,7 @@ pub(crate) fn slope_section(d: &mut Doc, rows: &[MetricRow]) {
          H/h = 0.4, below the linear 2H = 0.8 h and Eq. 32's 0.93 h), so it is not a reachable target for a solver that \
          reproduces the wall case; metrics.csv also scores R against Synolakis (1987), against Eq. 33 with twice \
          Eq. 34's L (Eq. 34 is the half-length holding 95% of the area) and against Eq. 32 at the same H/h \
-         (mps-cases/src/solitary_slope.rs). The last row is not a simulation of this case: it is the inviscid \
+         (mps-cases/src/solitary_slope/). The last row is not a simulation of this case: it is the inviscid \
          run-up of the exact solitary wave of the same H on the same slope (fully nonlinear potential flow, \
          converged to 5e-4 in R/h; section \"Verification: the exact solitary wave on the 45-degree slope\" \
          below), scored against Eq. 33 like the closures. It lies far above Eq. 33 too, so the gap is the \
