@@ -310,10 +310,11 @@ impl PressureSolver {
     }
 
     /// The preconditioner state a checkpoint needs for a bit-identical resume: the unknowns
-    /// of the last solve (particle of each) and what the AMG hierarchy is rebuilt from, while
-    /// that hierarchy may serve the next solve ([`crate::linalg::AmgParams::reuse`]).
+    /// of the last solve (particle of each) and what the preconditioner is restored from
+    /// (the AMG hierarchy's source or the IC(0)/MIC(0) factor), while it may serve the next
+    /// solve ([`crate::linalg::AmgParams::reuse`], [`crate::linalg::LinearSolverParams::ic_reuse`]).
     pub fn reuse_state(&self) -> Option<(Vec<u32>, AmgReuseState)> {
-        let s = self.linear.amg_reuse_state()?;
+        let s = self.linear.reuse_state()?;
         Some((self.prev_particle_of.clone(), s))
     }
 
@@ -327,7 +328,7 @@ impl PressureSolver {
         if unknowns.len() != s.level0.n {
             return Err(LinearSolveError::NotPositiveDefinite);
         }
-        self.linear.restore_amg_reuse_state(s, &params.solver.amg)?;
+        self.linear.restore_reuse_state(s, &params.solver)?;
         self.prev_particle_of.clear();
         self.prev_particle_of.extend_from_slice(unknowns);
         Ok(())
@@ -638,7 +639,7 @@ impl PressureSolver {
         let step = input.step;
         let info = if nu > 0 {
             if same_unknowns {
-                // Same unknowns in the same order: the AMG hierarchy may be reused.
+                // Same unknowns in the same order: the AMG hierarchy or the incomplete factor may be reused.
                 self.linear.keep_unknowns();
             }
             self.linear

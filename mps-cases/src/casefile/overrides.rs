@@ -37,6 +37,10 @@ pub struct SolverOverrides {
     pub ppe_tol: Option<f64>,
     /// Linear solver of the PPE (default `auto`).
     pub ppe_solver: Option<PpeSolverName>,
+    /// Solves one PPE preconditioner (IC(0)/MIC(0) factor or AMG hierarchy) may serve in a
+    /// row while the unknowns stay the same, at least 1 (default 8; 1 = built for every
+    /// matrix).
+    pub ppe_reuse: Option<u32>,
     /// Weight `w` (Eq. 4 or Wendland C2) of the number density in the source's
     /// density-invariance term; `variant` keeps the variant's own.
     pub density_kernel: Option<DensityKernelName>,
@@ -50,6 +54,11 @@ pub struct SolverOverrides {
     /// Coefficient of restitution `e` (1) of the minimum-distance collision model, in [0, 1]
     /// (default 0.2).
     pub collision_restitution: Option<f64>,
+    /// Verlet skin of the neighbour list, in spacings `l0`, in [0, 2) (default 0.3): the list
+    /// holds the pairs within `re + skin` and is rebuilt once a particle has moved `skin / 2`.
+    /// A numerical setting, not physics: it changes only the order in which pair sums are
+    /// added (rounding) and the cost.
+    pub neighbour_skin: Option<f64>,
     /// Free-surface threshold `beta` (1) of Eq. 28 on the particle number density, in (0, 1).
     pub surface_beta: Option<f64>,
     /// Neighbour-count sub-check of the free-surface test: fraction (1) of the lattice
@@ -83,18 +92,20 @@ pub type SolverSection = SolverOverrides;
 
 impl SolverOverrides {
     /// The keys of `[solver]` (and of `--set solver.KEY=VALUE`), in table order.
-    pub const KEYS: [&'static str; 22] = [
+    pub const KEYS: [&'static str; 24] = [
         "variant",
         "source",
         "source_gamma",
         "source_ecs",
         "ppe_tol",
         "ppe_solver",
+        "ppe_reuse",
         "density_kernel",
         "wall_viscosity",
         "collision",
         "collision_distance",
         "collision_restitution",
+        "neighbour_skin",
         "surface_beta",
         "surface_count_ratio",
         "surface_npcd",

@@ -31,6 +31,8 @@ pub(crate) struct CgOutcome {
 #[derive(Default)]
 pub(crate) struct Pcg {
     ic: IncompleteCholesky,
+    /// The incomplete factor `ic` holds, and the size it was built for (`None`: none).
+    held: Option<(Precond, usize)>,
     inv_diag: Vec<Real>,
     r: Vec<Real>,
     z: Vec<Real>,
@@ -98,8 +100,12 @@ pub(crate) fn norm(a: &[Real]) -> Real {
 
 impl Pcg {
     /// Runs PCG on `A x = b` from the initial guess in `x` with the preconditioner
-    /// `want` (IC(0) and MIC(0) fall back to Jacobi if they cannot be built).
+    /// `want` (IC(0) and MIC(0) fall back to Jacobi if they cannot be built). With `reuse`,
+    /// an incomplete factor of the same kind and size built for an earlier matrix is kept
+    /// instead of factorising `a`: still a fixed SPD preconditioner, so CG reaches the same
+    /// tolerance (the caller decides when the unknowns are the same).
     /// The caller has checked sizes, finiteness, a positive diagonal and `|b| > 0`.
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn solve(
         &mut self,
         a: &CsrMatrix,
@@ -108,6 +114,7 @@ impl Pcg {
         want: Precond,
         rel_tol: Real,
         max_iters: usize,
+        reuse: bool,
     ) -> Result<CgOutcome, LinearSolveError> {
         let n = a.n;
         if !a.columns_in_range() {
@@ -120,12 +127,17 @@ impl Pcg {
             Precond::Mic0 { omega } => Some(Some(omega)),
             Precond::Jacobi => None,
         };
-        let precond = if let Some(m) = modified.filter(|&m| self.ic.factor(a, m)) {
-            match m {
+        let precond = if reuse && self.held == Some((want, n)) {
+            want
+        } else if let Some(m) = modified.filter(|&m| self.ic.factor(a, m)) {
+            let p = match m {
                 None => Precond::Ic0,
                 Some(omega) => Precond::Mic0 { omega },
-            }
+            };
+            self.held = Some((p, n));
+            p
         } else {
+            self.held = None;
             self.inv_diag.clear();
             self.inv_diag.resize(n, 0.0);
             a.diagonal_into(&mut self.inv_diag);
@@ -191,6 +203,23 @@ impl Pcg {
             rel_residual: rel,
             converged,
         })
+    }
+
+    /// The incomplete factor held for reuse, as a lower-triangular matrix (see
+    /// [`IncompleteCholesky::to_csr`]).
+    pub(crate) fn held_factor(&self) -> Option<(Precond, CsrMatrix)> {
+        self.held.map(|(p, _)| (p, self.ic.to_csr()))
+    }
+
+    /// Holds the factor `l` (from [`Pcg::held_factor`]) as the `want` preconditioner of the
+    /// next reusing solve. False if `l` is not a valid factor.
+    pub(crate) fn hold_factor(&mut self, want: Precond, l: &CsrMatrix) -> bool {
+        self.held = None;
+        if want == Precond::Jacobi || !self.ic.load_csr(l) {
+            return false;
+        }
+        self.held = Some((want, l.n));
+        true
     }
 
     /// `r = b - A x` (uses `q` as scratch for `A x`).
@@ -453,5 +482,109 @@ mod tests {
             .solve(&a, &b, &mut x, &params(LinearSolverKind::Ic0Cg))
             .unwrap();
         assert_eq!(info.iterations, 1, "{info:?}");
+    }
+
+    /// A sequence of nearby systems with the same unknowns (a jittered lattice whose values
+    /// drift a little from solve to solve, like the PPE of successive steps).
+    fn drifting_systems(count: usize) -> Vec<(CsrMatrix, Vec<Real>)> {
+        let base = jittered_lattice_matrix(40, 40, 3.1, 4);
+        (0..count)
+            .map(|k| {
+                let mut a = base.clone();
+                for v in a.val.iter_mut() {
+                    // Symmetric drift (a function of the value, so (i, j) and (j, i) move
+                    // alike), at most 0.1% per solve: SPD throughout.
+                    *v *= 1.0 + 1e-3 * (k as Real) * (7.0 * v.abs()).sin();
+                }
+                (a, rhs(base.n, 3 + k as u64))
+            })
+            .collect()
+    }
+
+    fn run_sequence(
+        solver: &mut LinearSolver,
+        systems: &[(CsrMatrix, Vec<Real>)],
+        p: &LinearSolverParams,
+        x: &mut Vec<Real>,
+    ) -> Vec<SolveInfo> {
+        systems
+            .iter()
+            .map(|(a, b)| {
+                solver.keep_unknowns();
+                solver.solve(a, b, x, p).unwrap()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn linalg_cg_reused_factor_keeps_the_tolerance() {
+        // A factor built for an earlier matrix is still an SPD preconditioner: every
+        // reused solve reaches the tolerance (checked against the dense solution), and
+        // only the iteration count may grow, by less than the growth bound that ends a
+        // reuse. ic_reuse = 1 factorises every matrix.
+        let systems = drifting_systems(6);
+        for kind in [LinearSolverKind::Ic0Cg, LinearSolverKind::Mic0Cg] {
+            let mut fresh = params(kind);
+            fresh.rel_tol = 1e-10;
+            fresh.ic_reuse = 1;
+            let reusing = LinearSolverParams {
+                ic_reuse: 8,
+                ..fresh
+            };
+            let (mut xf, mut xr) = (vec![0.0; systems[0].0.n], vec![0.0; systems[0].0.n]);
+            let f = run_sequence(&mut LinearSolver::new(), &systems, &fresh, &mut xf);
+            let r = run_sequence(&mut LinearSolver::new(), &systems, &reusing, &mut xr);
+            let (a, b) = systems.last().unwrap();
+            // cond(A) ~ 1e3: a 1e-10 residual bounds the error near 1e-7.
+            let e = rel_diff(&xr, &solve_dense(a, b).unwrap());
+            assert!(
+                e < 1e-6,
+                "{kind:?}: last reused solve off the dense one by {e:e}"
+            );
+            for k in 0..systems.len() {
+                assert!(r[k].rel_residual <= 1e-10, "{kind:?} solve {k}: {:?}", r[k]);
+                assert!(
+                    r[k].iterations as Real <= 1.5 * f[0].iterations as Real,
+                    "{kind:?} solve {k}: reused {} fresh {}",
+                    r[k].iterations,
+                    f[k].iterations
+                );
+            }
+            // The first solve builds the same factor either way: the same bits.
+            assert_eq!(f[0].iterations, r[0].iterations);
+            // Later ones differ (a stale factor), so the reuse did happen.
+            assert!(
+                (1..systems.len()).any(|k| f[k].iterations != r[k].iterations) || xf != xr,
+                "{kind:?}: the factor was never reused"
+            );
+        }
+    }
+
+    #[test]
+    fn linalg_cg_restored_factor_gives_the_same_bits() {
+        // A checkpoint stores the factor that may serve the next solve; a solver restored
+        // from it continues exactly as the uninterrupted one.
+        let systems = drifting_systems(5);
+        let p = params(LinearSolverKind::Mic0Cg);
+        let mut whole = LinearSolver::new();
+        let mut x = vec![0.0; systems[0].0.n];
+        run_sequence(&mut whole, &systems[..2], &p, &mut x);
+        let state = whole.reuse_state().expect("a factor that may be reused");
+        assert!(state.age > 0);
+        let mut resumed = LinearSolver::new();
+        resumed.restore_reuse_state(&state, &p).unwrap();
+        let mut x2 = x.clone();
+        let a = run_sequence(&mut whole, &systems[2..], &p, &mut x);
+        let b = run_sequence(&mut resumed, &systems[2..], &p, &mut x2);
+        assert_eq!(x, x2);
+        for (u, v) in a.iter().zip(&b) {
+            assert_eq!(u.iterations, v.iterations);
+            assert_eq!(u.rel_residual.to_bits(), v.rel_residual.to_bits());
+        }
+        // A damaged factor (a zero pivot) is refused with an error, never used.
+        let mut bad = state.clone();
+        let last = bad.level0.row_ptr[1] - 1;
+        bad.level0.val[last] = 0.0;
+        assert!(LinearSolver::new().restore_reuse_state(&bad, &p).is_err());
     }
 }

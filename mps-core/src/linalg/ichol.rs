@@ -284,6 +284,63 @@ impl IncompleteCholesky {
         true
     }
 
+    /// The factor as a lower-triangular CSR matrix (each row: the strict lower entries, then
+    /// `L_ii`), for a checkpoint of a preconditioner that may still be reused.
+    pub(crate) fn to_csr(&self) -> CsrMatrix {
+        let n = self.diag.len();
+        let mut m = CsrMatrix {
+            n,
+            row_ptr: Vec::with_capacity(n + 1),
+            col: Vec::with_capacity(self.col.len() + n),
+            val: Vec::with_capacity(self.col.len() + n),
+        };
+        m.row_ptr.push(0);
+        for i in 0..n {
+            let (s, e) = (self.ptr[i], self.ptr[i + 1]);
+            m.col.extend_from_slice(&self.col[s..e]);
+            m.val.extend_from_slice(&self.val[s..e]);
+            m.col.push(i as u32);
+            m.val.push(self.diag[i]);
+            m.row_ptr.push(m.col.len());
+        }
+        m
+    }
+
+    /// Loads a factor written by [`IncompleteCholesky::to_csr`]; the same bits as the factor
+    /// it was taken from (`1 / L_ii` is recomputed as the factorisation computes it). False
+    /// for a matrix that is not lower triangular with a finite positive diagonal.
+    pub(crate) fn load_csr(&mut self, m: &CsrMatrix) -> bool {
+        let n = m.n;
+        if m.row_ptr.len() != n + 1 || !m.is_well_formed() {
+            return false;
+        }
+        self.ptr.clear();
+        self.col.clear();
+        self.val.clear();
+        self.diag.clear();
+        self.inv_diag.clear();
+        self.ptr.push(0);
+        for i in 0..n {
+            let (s, e) = (m.row_ptr[i], m.row_ptr[i + 1]);
+            let d = m.val[e - 1];
+            if m.col[e - 1] as usize != i || !(d.is_finite() && d > 0.0) {
+                return false;
+            }
+            self.col.extend_from_slice(&m.col[s..e - 1]);
+            self.val.extend_from_slice(&m.val[s..e - 1]);
+            self.ptr.push(self.col.len());
+            self.diag.push(d);
+            self.inv_diag.push(1.0 / d);
+        }
+        self.work.clear();
+        self.work.resize(n, 0.0);
+        self.build_column_index();
+        self.ut_val.clear();
+        self.ut_val
+            .extend(self.ut_pos.iter().map(|&p| self.val[p as usize]));
+        true
+    }
+
     /// `z = (L Lᵀ)⁻¹ r`: forward substitution by rows of L, then backward
     /// substitution by columns of Lᵀ (i.e. rows of L, scattering).
     pub(crate) fn apply(&self, r: &[Real], z: &mut [Real]) {

@@ -91,6 +91,17 @@ pub struct LinearSolverParams {
     /// Relaxation `omega` of MIC(0) ([`LinearSolverKind::Mic0Cg`]): the share of each
     /// dropped fill entry moved to the diagonal (0 is IC(0), 1 keeps the row sums).
     pub mic_relaxation: Real,
+    /// Solves one IC(0) or MIC(0) factor may serve in a row (1 = factorised for every
+    /// matrix). A factor built for an earlier matrix of the same unknowns is still a fixed
+    /// SPD preconditioner, so CG keeps its tolerance and only its iteration count can grow;
+    /// a reused solve that needs more than [`LinearSolverParams::ic_reuse_growth`] times the
+    /// iterations of the solve that built the factor ends the reuse, and one that does not
+    /// converge is solved again with a fresh factor. Reuse requires the caller to declare the
+    /// unknowns unchanged ([`LinearSolver::keep_unknowns`]); a checkpoint stores the factor
+    /// ([`LinearSolver::reuse_state`]), so a resumed run stays bit-identical.
+    pub ic_reuse: usize,
+    /// Iteration growth (ratio to the building solve) that ends the reuse of a factor.
+    pub ic_reuse_growth: Real,
     /// AMG hierarchy parameters (used by [`LinearSolverKind::AmgCg`]).
     pub amg: AmgParams,
 }
@@ -119,6 +130,11 @@ impl Default for LinearSolverParams {
             // resolution (docs/performance.md, "Modified incomplete Cholesky"): 0.95-0.99
             // give the fewest iterations, 1 a few more, 0.9 clearly more.
             mic_relaxation: 0.97,
+            // Measured (docs/performance.md, "Reusing the incomplete factor"): the MIC(0)
+            // factorisation costs about five CG iterations at paper resolution, and a factor
+            // a few steps old costs well under one extra iteration per solve.
+            ic_reuse: 8,
+            ic_reuse_growth: 1.5,
             amg: AmgParams::default(),
         }
     }
@@ -188,8 +204,12 @@ pub struct LinearSolver {
     ax: Vec<Real>,
     /// Set by [`LinearSolver::keep_unknowns`] for the next solve only.
     keep_unknowns: bool,
-    /// Initial guess of a solve with a reused AMG hierarchy (for its retry).
+    /// Initial guess of a solve with a reused preconditioner (for its retry).
     guess: Vec<Real>,
+    /// Solves served by the incomplete factor the PCG holds (0 = none may be reused).
+    ic_age: usize,
+    /// Iterations of the solve that built that factor.
+    ic_fresh_iterations: usize,
 }
 
 impl LinearSolver {
@@ -223,6 +243,7 @@ impl LinearSolver {
         let keep = std::mem::take(&mut self.keep_unknowns);
         if !keep {
             self.amg.invalidate();
+            self.ic_age = 0;
         }
         let kind = params.resolved_kind(n);
         if n == 0 {
@@ -311,20 +332,31 @@ impl LinearSolver {
                 if !x.iter().all(|v| v.is_finite()) {
                     x.fill(0.0);
                 }
-                let out = self.pcg.solve(
-                    a,
-                    b,
-                    x,
-                    match kind {
-                        LinearSolverKind::Ic0Cg => cg::Precond::Ic0,
-                        LinearSolverKind::Mic0Cg => cg::Precond::Mic0 {
-                            omega: params.mic_relaxation,
-                        },
-                        _ => cg::Precond::Jacobi,
+                let want = match kind {
+                    LinearSolverKind::Ic0Cg => cg::Precond::Ic0,
+                    LinearSolverKind::Mic0Cg => cg::Precond::Mic0 {
+                        omega: params.mic_relaxation,
                     },
-                    params.rel_tol,
-                    params.max_iters,
-                )?;
+                    _ => cg::Precond::Jacobi,
+                };
+                let mut reused = keep
+                    && want != cg::Precond::Jacobi
+                    && self.ic_age > 0
+                    && self.ic_age < params.ic_reuse;
+                if reused {
+                    self.guess.clear();
+                    self.guess.extend_from_slice(x);
+                }
+                let (tol, max) = (params.rel_tol, params.max_iters);
+                let mut out = self.pcg.solve(a, b, x, want, tol, max, reused)?;
+                if reused && !out.converged {
+                    // A stale factor is no excuse for a failure: factorise and solve again
+                    // from the same guess.
+                    x.copy_from_slice(&self.guess);
+                    reused = false;
+                    out = self.pcg.solve(a, b, x, want, tol, max, false)?;
+                }
+                self.record_ic(&out, reused, params);
                 if out.converged {
                     Ok(SolveInfo {
                         kind: match out.precond {
@@ -357,10 +389,67 @@ impl LinearSolver {
         self.keep_unknowns = true;
     }
 
-    /// What the AMG hierarchy is rebuilt from while it may serve the next solve
-    /// ([`Amg::reuse_state`]).
-    pub fn amg_reuse_state(&self) -> Option<AmgReuseState> {
+    /// Books a finished IC(0)/MIC(0) solve: its iteration count decides whether the factor
+    /// may serve the next one.
+    fn record_ic(&mut self, out: &cg::CgOutcome, reused: bool, params: &LinearSolverParams) {
+        if !out.converged || out.precond == cg::Precond::Jacobi {
+            self.ic_age = 0;
+        } else if !reused {
+            self.ic_age = 1;
+            self.ic_fresh_iterations = out.iterations;
+        } else if out.iterations as Real
+            > params.ic_reuse_growth * self.ic_fresh_iterations.max(1) as Real
+        {
+            self.ic_age = 0;
+        } else {
+            self.ic_age += 1;
+        }
+    }
+
+    /// The preconditioner state that may serve the next solve, for a checkpoint: what the
+    /// AMG hierarchy is rebuilt from ([`Amg::reuse_state`]) or the IC(0)/MIC(0) factor
+    /// itself (`level0` then holds `L` as a lower-triangular matrix). `None` when the next
+    /// solve builds its preconditioner anyway.
+    pub fn reuse_state(&self) -> Option<AmgReuseState> {
+        if self.ic_age > 0 {
+            let (_, l) = self.pcg.held_factor()?;
+            return Some(AmgReuseState {
+                age: self.ic_age,
+                fresh_iterations: self.ic_fresh_iterations,
+                level0: l,
+            });
+        }
         self.amg.reuse_state()
+    }
+
+    /// The former name of [`LinearSolver::reuse_state`].
+    pub fn amg_reuse_state(&self) -> Option<AmgReuseState> {
+        self.reuse_state()
+    }
+
+    /// Restores a [`LinearSolver::reuse_state`] for the solver `params` resolve to at its
+    /// size: the IC(0)/MIC(0) factor, or the AMG hierarchy rebuilt from its source.
+    pub fn restore_reuse_state(
+        &mut self,
+        s: &AmgReuseState,
+        params: &LinearSolverParams,
+    ) -> Result<(), LinearSolveError> {
+        self.ic_age = 0;
+        let want = match params.resolved_kind(s.level0.n) {
+            LinearSolverKind::Ic0Cg => cg::Precond::Ic0,
+            LinearSolverKind::Mic0Cg => cg::Precond::Mic0 {
+                omega: params.mic_relaxation,
+            },
+            _ => return self.amg.restore_reuse_state(s, &params.amg),
+        };
+        if s.age == 0 || !self.pcg.hold_factor(want, &s.level0) {
+            return Err(LinearSolveError::Malformed(
+                "the stored incomplete factor is not lower triangular with a positive diagonal",
+            ));
+        }
+        self.ic_age = s.age;
+        self.ic_fresh_iterations = s.fresh_iterations;
+        Ok(())
     }
 
     /// Rebuilds the AMG hierarchy from a stored [`AmgReuseState`].

@@ -133,6 +133,16 @@ pub(super) fn overrides(
     if let Some(k) = s.ppe_solver {
         params.ppe.solver.kind = k.value();
     }
+    if let Some(r) = s.ppe_reuse {
+        if r == 0 {
+            return c.err(
+                "solver.ppe_reuse",
+                "expected at least 1 solve per preconditioner, got 0".to_string(),
+            );
+        }
+        params.ppe.solver.ic_reuse = r as usize;
+        params.ppe.solver.amg.reuse = r as usize;
+    }
     if let Some(w) = s.wall_viscosity {
         params.wall_viscosity = w.value();
     }
@@ -159,6 +169,15 @@ pub(super) fn overrides(
             );
         }
         params.collision.restitution = e;
+    }
+    if let Some(k) = s.neighbour_skin {
+        if !(k.is_finite() && (0.0..2.0).contains(&k)) {
+            return c.err(
+                "solver.neighbour_skin",
+                format!("expected a Verlet skin 0 <= skin < 2 (in spacings l0), got {k}"),
+            );
+        }
+        params.skin = k;
     }
     if let Some(b) = s.surface_beta {
         if !(b.is_finite() && b > 0.0 && b < 1.0) {
