@@ -69,16 +69,15 @@ impl IncompleteCholesky {
         self.work.resize(n, 0.0);
         self.ptr.push(0);
         for i in 0..n {
-            for k in a.row_ptr[i]..a.row_ptr[i + 1] {
-                let j = a.col[k] as usize;
-                if j < i {
-                    self.col.push(j as u32);
-                    self.val.push(a.val[k]);
-                } else if j == i {
-                    self.diag[i] = a.val[k];
-                } else {
-                    break; // sorted: the rest is upper triangle
-                }
+            // Sorted columns: the strict lower part is the prefix below column i, copied as
+            // one slice (element-wise pushes cost 3% of a still-water run).
+            let (s, e) = (a.row_ptr[i], a.row_ptr[i + 1]);
+            let cols = &a.col[s..e];
+            let lower = cols.partition_point(|&c| (c as usize) < i);
+            self.col.extend_from_slice(&cols[..lower]);
+            self.val.extend_from_slice(&a.val[s..s + lower]);
+            if cols.get(lower).is_some_and(|&c| c as usize == i) {
+                self.diag[i] = a.val[s + lower];
             }
             self.ptr.push(self.col.len());
         }
