@@ -116,16 +116,15 @@ impl Default for LinearSolverParams {
             // moves the slope run-up by 8e-3. Still water then needs half the iterations.
             rel_tol: 1e-7,
             max_iters: 2000,
-            // Measured crossover of IC(0)-CG and AMG-CG (hierarchy reused) on the still-water
-            // PPE (r_e = 3.1 l0, warm start, 1e-8, quiet machine, 1 thread): IC(0) 5% faster
-            // at 2.8k unknowns, AMG 23% faster at 5.9k and 35% at 12.3k (docs/performance.md,
-            // section 0, "Re-measured on a quiet machine"). MIC(0)-CG takes fewer instructions
-            // than AMG-CG at 6k-11k unknowns on one thread, but its triangular solves are
-            // sequential (section "Modified incomplete Cholesky"), so the threshold stays.
-            // Cholesky is never faster than the better of the two at any size
-            // measured, so its band is empty.
-            auto_cholesky_above: 4_000,
-            auto_amg_above: 4_000,
+            // Measured crossover of MIC(0)-CG (factor reused) and AMG-CG (hierarchy reused)
+            // on the PPE (r_e = 3.1 l0, warm start, 1e-7; docs/performance.md, "Reusing the
+            // incomplete factor"): MIC(0) needs 17% fewer instructions at 4.6k unknowns (the
+            // flume) and less CPU at 6.2k (landslide at resolution 1.5), at one thread and
+            // at two; at 10.8k (still water at resolution 2) AMG is as fast on one thread and
+            // faster on two, and at 26k clearly faster. Cholesky is never faster than the
+            // better of the two at any size measured, so its band is empty.
+            auto_cholesky_above: 8_000,
+            auto_amg_above: 8_000,
             // Measured on the PPE of still water, the dam break and the landslide at paper
             // resolution (docs/performance.md, "Modified incomplete Cholesky"): 0.95-0.99
             // give the fewest iterations, 1 a few more, 0.9 clearly more.
