@@ -112,6 +112,32 @@ fn solver_keys_of_a_file_are_checked() {
         "unknown variant `lu`, expected one of `auto`, `cholesky`, `ic0-cg`, `mic0-cg`, \
          `jacobi-cg`, `amg-cg`",
     );
+    // The preconditioner reuse and the Verlet skin reach their parameters, and out-of-range
+    // values name the key.
+    let t = replace(
+        &base(),
+        "[solver]",
+        "[solver]\nppe_reuse = 1\nneighbour_skin = 0.5",
+    );
+    let p = casefile::from_str(&t, "ok.toml", Path::new("."))
+        .unwrap()
+        .build_scene(1.0)
+        .unwrap()
+        .params;
+    assert_eq!(
+        (p.ppe.solver.ic_reuse, p.ppe.solver.amg.reuse, p.skin),
+        (1, 1, 0.5)
+    );
+    assert_err(
+        &load_err(&replace(&base(), "[solver]", "[solver]\nppe_reuse = 0")),
+        "solver.ppe_reuse",
+        "at least 1",
+    );
+    assert_err(
+        &load_err(&replace(&base(), "[solver]", "[solver]\nneighbour_skin = 2.5")),
+        "solver.neighbour_skin",
+        "0 <= skin < 2",
+    );
     // The end time stays required.
     let t = base();
     let line = t.lines().find(|l| l.starts_with("end_time")).unwrap();
