@@ -185,7 +185,7 @@ impl ExactSolitaryWave {
             height,
             x0,
             g,
-            sol: solve_babenko(a, params)?,
+            sol: solve_babenko_memo(a, params)?,
         })
     }
 
@@ -304,14 +304,37 @@ impl ExactSolitaryWave {
         self.sol.froude2.sqrt() * self.sol.eta0 * self.sol.info.half_length * xx.signum()
     }
 
+    /// The vertical line at `x` (m): its surface pre-image, found once for every point of
+    /// the line ([`ExactColumn::eta`], [`ExactColumn::velocity`] give the bits of
+    /// [`Self::eta`] and [`Self::velocity`]).
+    pub fn column(&self, x: Real) -> ExactColumn<'_> {
+        let xx = (x - self.x0) / self.depth;
+        let surface = self
+            .surface_xi(xx)
+            .map(|xi0| (xi0, self.map(C64::new(xi0, 0.0)).z.im));
+        ExactColumn {
+            wave: self,
+            x,
+            surface,
+        }
+    }
+
     /// Pre-image `zeta` of the point `(x, z')`, `z'` = height above the bed (both m).
     fn preimage(&self, x: Real, zb: Real) -> Result<Option<C64>, ExactWaveError> {
+        self.column(x).preimage(zb)
+    }
+
+    /// [`Self::preimage`] of `(x, z')` from the surface pre-image `xi0` at `x` and the
+    /// dimensionless elevation `eta` there.
+    fn preimage_from(
+        &self,
+        x: Real,
+        zb: Real,
+        xi0: Real,
+        eta: Real,
+    ) -> Result<Option<C64>, ExactWaveError> {
         let xx = (x - self.x0) / self.depth;
         let yy = zb / self.depth - 1.0;
-        let Some(xi0) = self.surface_xi(xx) else {
-            return Ok(None);
-        };
-        let eta = self.map(C64::new(xi0, 0.0)).z.im;
         let target = C64::new(xx, yy);
         let mut zeta = C64::new(xi0, (yy + 1.0) / (1.0 + eta) - 1.0);
         for _ in 0..60 {
@@ -331,13 +354,15 @@ impl ExactSolitaryWave {
     /// Lab-frame velocity (m/s) at `(x, z')`, `z'` = height above the bed (m); zero beyond the
     /// computational box.
     pub fn velocity(&self, x: Real, zb: Real) -> Result<Vec2, ExactWaveError> {
-        let Some(zeta) = self.preimage(x, zb)? else {
-            return Ok(Vec2::zeros());
-        };
+        self.column(x).velocity(zb)
+    }
+
+    /// Lab-frame velocity (m/s) at the pre-image `zeta`.
+    fn velocity_at(&self, zeta: C64) -> Vec2 {
         let p = self.map(zeta);
         let f = self.sol.froude2.sqrt();
         let w = f * (C64::new(1.0, 0.0) - p.dz.inv());
-        Ok(Vec2::new(w.re, -w.im) * self.u0())
+        Vec2::new(w.re, -w.im) * self.u0()
     }
 
     /// Lab-frame velocity potential (m^2/s) at `(x, z')`, `phi = F Re(z - zeta)`; on the
@@ -350,6 +375,66 @@ impl ExactSolitaryWave {
         let p = self.map(zeta);
         Ok(self.sol.froude2.sqrt() * (p.z - zeta).re * self.depth * self.u0())
     }
+}
+
+/// One vertical line `x` of an [`ExactSolitaryWave`] ([`ExactSolitaryWave::column`]): the
+/// surface pre-image of the line is found once, so filling a lattice column costs one surface
+/// search instead of one per particle.
+#[derive(Clone, Copy, Debug)]
+pub struct ExactColumn<'a> {
+    wave: &'a ExactSolitaryWave,
+    /// The line (m).
+    x: Real,
+    /// Surface pre-image `xi0` and dimensionless elevation there (`None` beyond the box).
+    surface: Option<(Real, Real)>,
+}
+
+impl ExactColumn<'_> {
+    /// Surface elevation above still water on this line (m), as [`ExactSolitaryWave::eta`].
+    pub fn eta(&self) -> Real {
+        self.surface.map_or(0.0, |(_, eta)| eta * self.wave.depth)
+    }
+
+    /// Lab-frame velocity (m/s) at height `zb` above the bed (m), as
+    /// [`ExactSolitaryWave::velocity`].
+    pub fn velocity(&self, zb: Real) -> Result<Vec2, ExactWaveError> {
+        Ok(match self.preimage(zb)? {
+            Some(zeta) => self.wave.velocity_at(zeta),
+            None => Vec2::zeros(),
+        })
+    }
+
+    fn preimage(&self, zb: Real) -> Result<Option<C64>, ExactWaveError> {
+        match self.surface {
+            Some((xi0, eta)) => self.wave.preimage_from(self.x, zb, xi0, eta),
+            None => Ok(None),
+        }
+    }
+}
+
+/// [`solve_babenko`] remembered for the process: a report builds the scene of every exact-wave
+/// member to hash its parameters and again to run it, and the solve is a deterministic
+/// function of `(a, params)`, so the remembered solution has the bits of a new one.
+fn solve_babenko_memo(a: Real, params: &ExactSolitaryParams) -> Result<Babenko, ExactWaveError> {
+    type Memo = Vec<((u64, ExactSolitaryParams), Babenko)>;
+    static MEMO: std::sync::Mutex<Memo> = std::sync::Mutex::new(Vec::new());
+    let key = (a.to_bits(), *params);
+    if let Some(b) = MEMO
+        .lock()
+        .ok()
+        .and_then(|m| m.iter().find(|(k, _)| *k == key).map(|(_, b)| b.clone()))
+    {
+        return Ok(b);
+    }
+    let b = solve_babenko(a, params)?;
+    if let Ok(mut m) = MEMO.lock() {
+        // A bounded memo: the built-in sweeps have a few dozen members.
+        if m.len() >= 64 {
+            m.remove(0);
+        }
+        m.push((key, b.clone()));
+    }
+    Ok(b)
 }
 
 /// The solution in units of h (g = 1); the box half-length `L` in xi is `info.half_length`,

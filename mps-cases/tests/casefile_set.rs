@@ -134,7 +134,11 @@ fn solver_keys_of_a_file_are_checked() {
         "at least 1",
     );
     assert_err(
-        &load_err(&replace(&base(), "[solver]", "[solver]\nneighbour_skin = 2.5")),
+        &load_err(&replace(
+            &base(),
+            "[solver]",
+            "[solver]\nneighbour_skin = 2.5",
+        )),
         "solver.neighbour_skin",
         "0 <= skin < 2",
     );

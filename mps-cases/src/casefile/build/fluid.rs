@@ -16,7 +16,7 @@ use super::ctx::{bbox, inside_polygon, polygon, Ctx, R};
 use super::domain::Domain;
 use crate::casefile::schema::*;
 use crate::solitary::{SolitaryVelocity, SolitaryWave};
-use crate::solitary_exact::{ExactSolitaryWave, ExactWaveError};
+use crate::solitary_exact::{ExactColumn, ExactSolitaryWave, ExactWaveError};
 use mps_core::math::{Real, Vec2};
 
 /// A fluid region.
@@ -103,12 +103,37 @@ impl SolitaryProfile {
         }
     }
 
-    /// Velocity at `(x, z')`, `z'` above the bed (m).
-    pub(super) fn velocity(&self, x: Real, z: Real) -> Result<Vec2, ExactWaveError> {
+    /// The vertical line at `x` (m), for filling a lattice column: the exact wave finds its
+    /// surface pre-image once per line instead of once per particle (the same bits).
+    pub(super) fn column(&self, x: Real) -> ProfileColumn<'_> {
         match self {
-            SolitaryProfile::LongWave(w, Some(form)) => Ok(w.velocity(x, z, *form)),
-            SolitaryProfile::LongWave(_, None) => Ok(Vec2::zeros()),
-            SolitaryProfile::Exact(w) => w.velocity(x, z),
+            SolitaryProfile::LongWave(w, form) => ProfileColumn::LongWave(w, *form, x),
+            SolitaryProfile::Exact(w) => ProfileColumn::Exact(w.column(x)),
+        }
+    }
+}
+
+/// One vertical line of a [`SolitaryProfile`].
+pub(super) enum ProfileColumn<'a> {
+    LongWave(&'a SolitaryWave, Option<SolitaryVelocity>, Real),
+    Exact(ExactColumn<'a>),
+}
+
+impl ProfileColumn<'_> {
+    /// Surface elevation above still water on the line (m).
+    pub(super) fn eta(&self) -> Real {
+        match self {
+            ProfileColumn::LongWave(w, _, x) => w.eta(*x),
+            ProfileColumn::Exact(c) => c.eta(),
+        }
+    }
+
+    /// Velocity at `z'` above the bed (m) on the line.
+    pub(super) fn velocity(&self, z: Real) -> Result<Vec2, ExactWaveError> {
+        match self {
+            ProfileColumn::LongWave(w, Some(form), x) => Ok(w.velocity(*x, z, *form)),
+            ProfileColumn::LongWave(_, None, _) => Ok(Vec2::zeros()),
+            ProfileColumn::Exact(c) => c.velocity(z),
         }
     }
 }

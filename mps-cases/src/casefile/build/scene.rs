@@ -305,7 +305,8 @@ impl CaseFile {
                         if !(x >= min.x && x < max.x) {
                             continue;
                         }
-                        let surf = bed + w.depth + wave.eta(x);
+                        let column = wave.column(x);
+                        let surf = bed + w.depth + column.eta();
                         let mut j = j0;
                         loop {
                             let s = self.site(i, j, l0);
@@ -314,8 +315,8 @@ impl CaseFile {
                                 break;
                             }
                             if s.y >= min.y {
-                                let v = wave
-                                    .velocity(s.x, s.y - bed)
+                                let v = column
+                                    .velocity(s.y - bed)
                                     .or_else(|e| c.err("initial.velocity", e.to_string()))?;
                                 claim(i, j, p, v)?;
                             }
