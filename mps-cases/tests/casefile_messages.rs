@@ -1,12 +1,13 @@
 //! Wording of load errors a user meets while writing a case file: an arithmetic value (TOML
-//! has no expressions) and the coordinates a domain error prints.
+//! has no expressions), the coordinates a domain error prints, and fluid placed beside the
+//! tank.
 
 use mps_cases::casefile;
 use std::path::Path;
 
 #[allow(dead_code)]
 mod casefile_common;
-use casefile_common::{base, load_err, replace};
+use casefile_common::{assert_err, base, load_err, replace};
 
 /// `spacing = 0.146/40` is a TOML syntax error whose parser message ("expected newline")
 /// does not say why; the error adds that values are numbers, not expressions. A plain
@@ -56,4 +57,27 @@ fn domain_bounds_print_short() {
         .max()
         .unwrap_or(0);
     assert!(longest <= 7, "a coordinate with more than 6 digits: {msg}");
+}
+
+#[test]
+fn fluid_beside_the_tank_is_refused_at_load() {
+    // A second block of water above the right wall's top and right of the tank (inside the
+    // domain, over no wall) would fall until it left the domain; the loader names it
+    // instead. The right wall's dummy layers end near x = 0.216 m, so of the block's 70 sites
+    // (x 0.21-0.24 m, 7 columns) the 5 columns from x = 0.2216 m have no solid below them.
+    let t = replace(
+        &base(),
+        "[initial]",
+        "[[fluid]]\nkind = \"rectangle\"\nmin = [0.21, 0.32]\nmax = [0.24, 0.36]\n\n[initial]",
+    );
+    let e = load_err(&t);
+    assert_err(
+        &e,
+        "fluid",
+        "no wall, dummy or body particle below them along gravity",
+    );
+    assert!(
+        e.message.contains("50 of 2671 fluid particles") && e.message.contains("(0.221569"),
+        "{e}"
+    );
 }

@@ -1,5 +1,5 @@
-//! Load-time check of a built scene: a body's particles must not sit on the fluid or on the
-//! tank's wall and dummy particles. A body placed inside the fluid or over a wall would
+//! Load-time checks of a built scene: a body's particles must not sit on the fluid or on the
+//! tank's wall and dummy particles, and every fluid particle must have a solid below it. A body placed inside the fluid or over a wall would
 //! otherwise keep both sets of particles (two particles at one site), and the first
 //! pressure solve sees a number density far above `n0` (bed pressures of tens of times
 //! hydrostatic after two steps), with no error.
@@ -78,9 +78,92 @@ pub fn body_error(body: &[Vec2], others: &[(Vec2, bool)], l0: Real) -> Option<St
     ))
 }
 
+/// Fluid placed beside the tank (inside the domain but over no wall) falls until it leaves
+/// the domain, and the run only says so once it is gone. A fluid particle is supported when
+/// some solid particle (wall, dummy or body) lies below it along `gravity` within one lattice
+/// column either side (columns `l0` wide across gravity). Returns how many fluid particles of
+/// `pos` (where `fluid[k]` is true) are not supported, and the first of them; `None` when all
+/// are, or when there is no gravity. O(n) in the particle count.
+pub fn unsupported_fluid(
+    pos: &[Vec2],
+    fluid: &[bool],
+    gravity: Vec2,
+    l0: Real,
+) -> Option<(usize, Vec2)> {
+    let g = gravity.norm();
+    if !(g > 0.0) {
+        return None;
+    }
+    let down = gravity / g;
+    let across = Vec2::new(-down.y, down.x);
+    let column = |r: Vec2| (r.dot(&across) / l0).round() as i64;
+    // Lowest solid height (along -gravity) of every column.
+    let mut lowest: HashMap<i64, Real> = HashMap::new();
+    for (r, _) in pos.iter().zip(fluid).filter(|(_, &f)| !f) {
+        let h = -r.dot(&down);
+        lowest
+            .entry(column(*r))
+            .and_modify(|v| *v = v.min(h))
+            .or_insert(h);
+    }
+    let mut count = 0;
+    let mut first = None;
+    for (r, _) in pos.iter().zip(fluid).filter(|(_, &f)| f) {
+        let (c, h) = (column(*r), -r.dot(&down));
+        let held = (c - 1..=c + 1).any(|k| lowest.get(&k).is_some_and(|&s| s < h));
+        if !held {
+            count += 1;
+            first.get_or_insert(*r);
+        }
+    }
+    first.map(|r| (count, r))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fluid_over_a_floor_is_supported_and_fluid_beside_it_is_not() {
+        let l0 = 0.01;
+        let g = Vec2::new(0.0, -9.81);
+        // A floor of 10 sites, fluid 3 rows high over its sites 2..8 and 2 columns beyond
+        // its right end (columns 11 and 12: more than one column from the floor's last, 9).
+        let mut pos = Vec::new();
+        let mut fluid = Vec::new();
+        for i in 0..10 {
+            pos.push(Vec2::new(i as Real * l0, 0.0));
+            fluid.push(false);
+        }
+        for i in (2..8).chain(11..13) {
+            for j in 1..4 {
+                pos.push(Vec2::new(i as Real * l0, j as Real * l0));
+                fluid.push(true);
+            }
+        }
+        let (n, first) = unsupported_fluid(&pos, &fluid, g, l0).expect("fluid beside the floor");
+        assert_eq!(n, 6, "the 2 x 3 particles beyond the floor");
+        assert!((first - Vec2::new(0.11, 0.01)).norm() < 1e-12, "{first:?}");
+        // Without the stray columns everything is supported; without gravity nothing is checked.
+        let inside: Vec<bool> = pos
+            .iter()
+            .zip(&fluid)
+            .map(|(r, &f)| f && r.x < 0.1)
+            .collect();
+        let keep: Vec<Vec2> = pos
+            .iter()
+            .zip(&fluid)
+            .zip(&inside)
+            .filter(|((_, &f), &i)| !f || i)
+            .map(|((r, _), _)| *r)
+            .collect();
+        let kf: Vec<bool> = keep.iter().map(|r| r.y > 0.0).collect();
+        assert_eq!(unsupported_fluid(&keep, &kf, g, l0), None);
+        assert_eq!(unsupported_fluid(&pos, &fluid, Vec2::zeros(), l0), None);
+        // A solid above the fluid is no support: a lid alone holds nothing.
+        let lid = [Vec2::new(0.0, 0.05), Vec2::new(0.0, 0.02)];
+        assert!(unsupported_fluid(&lid, &[false, true], g, l0).is_some());
+    }
 
     #[test]
     fn a_site_shared_with_the_fluid_is_found_and_a_neighbour_one_spacing_away_is_not() {
