@@ -81,3 +81,16 @@ fn fluid_beside_the_tank_is_refused_at_load() {
         "{e}"
     );
 }
+
+#[test]
+fn a_fluid_region_behind_a_wall_is_named_not_dropped() {
+    // A block right of the tank's right wall lies behind it (the solid side of the wall
+    // line), so the loader removes every one of its sites; the run would go on without it.
+    let t = replace(
+        &base(),
+        "[initial]",
+        "[[fluid]]\nkind = \"rectangle\"\nmin = [0.23, 0.1]\nmax = [0.245, 0.15]\n\n[initial]",
+    );
+    let e = load_err(&t);
+    assert_err(&e, "fluid[1]", "holds no lattice site");
+}

@@ -283,7 +283,10 @@ impl CaseFile {
     ) -> R<()> {
         let c = self.ctx();
         let mut owner: HashMap<(i64, i64), usize> = HashMap::new();
+        let mut empty = None;
+        let start = p.len();
         for (k, r) in self.fluid.iter().enumerate() {
+            let before = p.len();
             let (lo, hi) = r.bbox();
             let (i0, i1) = Self::index_range(lo.x, hi.x, l0, self.offset.x);
             let mut claim = |i: i64, j: i64, p: &mut ParticleSet, vel: Vec2| -> R<()> {
@@ -348,6 +351,21 @@ impl CaseFile {
                     }
                 }
             }
+            if p.len() == before {
+                empty.get_or_insert(k);
+            }
+        }
+        // A region left without a site while others have some was dropped whole (it lies
+        // behind a wall, i.e. outside the tank, or is thinner than a spacing): say so rather
+        // than run without it. (No site at all is the caller's error.)
+        if let Some(k) = empty.filter(|_| p.len() > start) {
+            return c.err(
+                format!("fluid[{k}]"),
+                format!(
+                    "the region holds no lattice site at spacing {l0} m after removing the sites \
+                     behind walls: expected a region inside the tank, at least one spacing across"
+                ),
+            );
         }
         Ok(())
     }
