@@ -94,19 +94,6 @@ impl CaseFile {
         }
         self.initial_pressure(&params, l0, &mut p, profile.as_ref());
         let bodies = self.body_particles(&c, l0, &mut p)?;
-        let is_fluid: Vec<bool> = p.kind.iter().map(|&k| k == ParticleKind::Fluid).collect();
-        if let Some((n, r)) = overlap::unsupported_fluid(&p.pos, &is_fluid, params.gravity, l0) {
-            return c.err(
-                "fluid",
-                format!(
-                    "{n} of {n_fluid} fluid particles have no wall, dummy or body particle \
-                     below them along gravity, the first at ({:.6}, {:.6}) m: such fluid falls \
-                     until it leaves the domain; expected every fluid region above a wall (is a \
-                     region outside the tank?)",
-                    r.x, r.y
-                ),
-            );
-        }
         // A pressure probe reads the wall particle nearest to its point: without one it
         // would read another particle's pressure (or none) without a word.
         if !p.kind.contains(&ParticleKind::Wall) {
@@ -121,6 +108,19 @@ impl CaseFile {
                      wall particle: expected a [[wall]] (or a body) near its point",
                 );
             }
+        }
+        let is_fluid: Vec<bool> = p.kind.iter().map(|&k| k == ParticleKind::Fluid).collect();
+        if let Some((n, r)) = overlap::unsupported_fluid(&p.pos, &is_fluid, params.gravity, l0) {
+            return c.err(
+                "fluid",
+                format!(
+                    "{n} of {n_fluid} fluid particles have no wall, dummy or body particle \
+                     below them along gravity, the first at ({:.6}, {:.6}) m: such fluid falls \
+                     until it leaves the domain; expected every fluid region above a wall (is a \
+                     region outside the tank?)",
+                    r.x, r.y
+                ),
+            );
         }
         Ok(Scene {
             particles: p,
