@@ -312,7 +312,8 @@ impl PressureSolver {
     /// The preconditioner state a checkpoint needs for a bit-identical resume: the unknowns
     /// of the last solve (particle of each) and what the preconditioner is restored from
     /// (the AMG hierarchy's source or the IC(0)/MIC(0) factor), while it may serve the next
-    /// solve ([`crate::linalg::AmgParams::reuse`], [`crate::linalg::LinearSolverParams::ic_reuse`]).
+    /// solve ([`crate::linalg::AmgParams::reuse`],
+    /// [`crate::linalg::LinearSolverParams::ic_reuse`]).
     pub fn reuse_state(&self) -> Option<(Vec<u32>, AmgReuseState)> {
         let s = self.linear.reuse_state()?;
         Some((self.prev_particle_of.clone(), s))
@@ -639,7 +640,8 @@ impl PressureSolver {
         let step = input.step;
         let info = if nu > 0 {
             if same_unknowns {
-                // Same unknowns in the same order: the AMG hierarchy or the incomplete factor may be reused.
+                // Same unknowns in the same order: the AMG hierarchy or the incomplete factor
+                // may be reused.
                 self.linear.keep_unknowns();
             }
             self.linear

@@ -1,6 +1,7 @@
 //! Load-time checks of a built scene: a body's particles must not sit on the fluid or on the
-//! tank's wall and dummy particles, and every fluid particle must have a solid below it. A body placed inside the fluid or over a wall would
-//! otherwise keep both sets of particles (two particles at one site), and the first
+//! tank's wall and dummy particles, and every fluid particle must have a solid below it
+//! ([`unsupported_fluid`]). A body placed inside the fluid or over a wall would otherwise
+//! keep both sets of particles (two particles at one site), and the first
 //! pressure solve sees a number density far above `n0` (bed pressures of tens of times
 //! hydrostatic after two steps), with no error.
 //!

@@ -89,10 +89,7 @@ impl IncompleteCholesky {
     pub(crate) fn factor(&mut self, a: &CsrMatrix, modified: Option<Real>) -> bool {
         for &alpha in &IC0_SHIFTS {
             if self.attempt(a, alpha, modified) {
-                // `Lᵀ` by rows: the values of L in the column order of the index.
-                self.ut_val.clear();
-                self.ut_val
-                    .extend(self.ut_pos.iter().map(|&p| self.val[p as usize]));
+                self.fill_transpose_values();
                 return true;
             }
         }
@@ -334,10 +331,15 @@ impl IncompleteCholesky {
         self.work.clear();
         self.work.resize(n, 0.0);
         self.build_column_index();
+        self.fill_transpose_values();
+        true
+    }
+
+    /// `Lᵀ` by rows: the values of L in the column order of the index.
+    fn fill_transpose_values(&mut self) {
         self.ut_val.clear();
         self.ut_val
             .extend(self.ut_pos.iter().map(|&p| self.val[p as usize]));
-        true
     }
 
     /// `z = (L Lᵀ)⁻¹ r`: forward substitution by rows of L, then backward

@@ -190,6 +190,42 @@ pub enum LinearSolveError {
     Malformed(&'static str),
 }
 
+/// How long a preconditioner built for one matrix has served later ones of the same
+/// unknowns: the reuse rule shared by the AMG hierarchy ([`AmgParams::reuse`]) and the
+/// incomplete factor ([`LinearSolverParams::ic_reuse`]).
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct ReuseAge {
+    /// Solves served by the current preconditioner (0 = none built, or invalidated).
+    pub(crate) age: usize,
+    /// Iterations of the solve that built it.
+    pub(crate) fresh_iterations: usize,
+}
+
+impl ReuseAge {
+    /// True when the preconditioner may serve one more solve of at most `limit` in a row.
+    pub(crate) fn reusable(&self, limit: usize) -> bool {
+        self.age > 0 && self.age < limit
+    }
+
+    /// Forgets the preconditioner: the next solve builds one.
+    pub(crate) fn invalidate(&mut self) {
+        self.age = 0;
+    }
+
+    /// Books a finished solve (`fresh`: it built the preconditioner): a reused solve that
+    /// needs more than `growth` times the building solve's iterations ends the reuse.
+    pub(crate) fn record(&mut self, iterations: usize, fresh: bool, growth: Real) {
+        if fresh {
+            self.age = 1;
+            self.fresh_iterations = iterations;
+        } else if iterations as Real > growth * self.fresh_iterations.max(1) as Real {
+            self.age = 0;
+        } else {
+            self.age += 1;
+        }
+    }
+}
+
 /// Reusable solver: owns all scratch buffers so repeated solves of same-size
 /// systems allocate nothing after warm-up (except faer's symbolic
 /// factorisation, which must be redone because the sparsity pattern changes
@@ -205,10 +241,8 @@ pub struct LinearSolver {
     keep_unknowns: bool,
     /// Initial guess of a solve with a reused preconditioner (for its retry).
     guess: Vec<Real>,
-    /// Solves served by the incomplete factor the PCG holds (0 = none may be reused).
-    ic_age: usize,
-    /// Iterations of the solve that built that factor.
-    ic_fresh_iterations: usize,
+    /// Reuse of the incomplete factor the PCG holds.
+    ic: ReuseAge,
 }
 
 impl LinearSolver {
@@ -242,7 +276,7 @@ impl LinearSolver {
         let keep = std::mem::take(&mut self.keep_unknowns);
         if !keep {
             self.amg.invalidate();
-            self.ic_age = 0;
+            self.ic.invalidate();
         }
         let kind = params.resolved_kind(n);
         if n == 0 {
@@ -338,10 +372,8 @@ impl LinearSolver {
                     },
                     _ => cg::Precond::Jacobi,
                 };
-                let mut reused = keep
-                    && want != cg::Precond::Jacobi
-                    && self.ic_age > 0
-                    && self.ic_age < params.ic_reuse;
+                let mut reused =
+                    keep && want != cg::Precond::Jacobi && self.ic.reusable(params.ic_reuse);
                 if reused {
                     self.guess.clear();
                     self.guess.extend_from_slice(x);
@@ -392,16 +424,10 @@ impl LinearSolver {
     /// may serve the next one.
     fn record_ic(&mut self, out: &cg::CgOutcome, reused: bool, params: &LinearSolverParams) {
         if !out.converged || out.precond == cg::Precond::Jacobi {
-            self.ic_age = 0;
-        } else if !reused {
-            self.ic_age = 1;
-            self.ic_fresh_iterations = out.iterations;
-        } else if out.iterations as Real
-            > params.ic_reuse_growth * self.ic_fresh_iterations.max(1) as Real
-        {
-            self.ic_age = 0;
+            self.ic.invalidate();
         } else {
-            self.ic_age += 1;
+            self.ic
+                .record(out.iterations, !reused, params.ic_reuse_growth);
         }
     }
 
@@ -410,20 +436,15 @@ impl LinearSolver {
     /// itself (`level0` then holds `L` as a lower-triangular matrix). `None` when the next
     /// solve builds its preconditioner anyway.
     pub fn reuse_state(&self) -> Option<AmgReuseState> {
-        if self.ic_age > 0 {
+        if self.ic.age > 0 {
             let (_, l) = self.pcg.held_factor()?;
             return Some(AmgReuseState {
-                age: self.ic_age,
-                fresh_iterations: self.ic_fresh_iterations,
+                age: self.ic.age,
+                fresh_iterations: self.ic.fresh_iterations,
                 level0: l,
             });
         }
         self.amg.reuse_state()
-    }
-
-    /// The former name of [`LinearSolver::reuse_state`].
-    pub fn amg_reuse_state(&self) -> Option<AmgReuseState> {
-        self.reuse_state()
     }
 
     /// Restores a [`LinearSolver::reuse_state`] for the solver `params` resolve to at its
@@ -433,7 +454,7 @@ impl LinearSolver {
         s: &AmgReuseState,
         params: &LinearSolverParams,
     ) -> Result<(), LinearSolveError> {
-        self.ic_age = 0;
+        self.ic.invalidate();
         let want = match params.resolved_kind(s.level0.n) {
             LinearSolverKind::Ic0Cg => cg::Precond::Ic0,
             LinearSolverKind::Mic0Cg => cg::Precond::Mic0 {
@@ -446,18 +467,11 @@ impl LinearSolver {
                 "the stored incomplete factor is not lower triangular with a positive diagonal",
             ));
         }
-        self.ic_age = s.age;
-        self.ic_fresh_iterations = s.fresh_iterations;
+        self.ic = ReuseAge {
+            age: s.age,
+            fresh_iterations: s.fresh_iterations,
+        };
         Ok(())
-    }
-
-    /// Rebuilds the AMG hierarchy from a stored [`AmgReuseState`].
-    pub fn restore_amg_reuse_state(
-        &mut self,
-        s: &AmgReuseState,
-        params: &AmgParams,
-    ) -> Result<(), LinearSolveError> {
-        self.amg.restore_reuse_state(s, params)
     }
 
     /// Shape of the AMG hierarchy built by the last `AmgCg` solve of `a`.

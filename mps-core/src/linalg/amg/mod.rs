@@ -28,7 +28,7 @@
 //! **Memory.** The hierarchy and every cycle vector live in [`Amg`] and are reused: after the
 //! first solve of a given size the setup and the iteration only allocate when a pattern grows.
 
-use super::{CsrMatrix, LinearSolveError, Real};
+use super::{CsrMatrix, LinearSolveError, Real, ReuseAge};
 use rayon::prelude::*;
 use std::sync::Mutex;
 
@@ -191,10 +191,8 @@ pub struct Amg {
     params: Option<AmgParams>,
     /// Size of the finest matrix the hierarchy was built for.
     built_n: usize,
-    /// Solves served by the current hierarchy (0 = none built or invalidated).
-    age: usize,
-    /// Iterations of the solve that built the hierarchy.
-    fresh_iterations: usize,
+    /// Reuse of the current hierarchy.
+    reuse: ReuseAge,
     /// Work of the aggregation.
     strong_any: Vec<bool>,
     phase1: Vec<bool>,
@@ -223,8 +221,7 @@ impl Amg {
     /// True when the current hierarchy may precondition the next solve of an `n x n` matrix
     /// with the same unknowns (see [`AmgParams::reuse`]).
     pub(crate) fn reusable(&self, n: usize, params: &AmgParams) -> bool {
-        self.age > 0
-            && self.age < params.reuse
+        self.reuse.reusable(params.reuse)
             && params.filter
             && self.built_n == n
             && self.params.is_some_and(|p| reuse_compatible(&p, params))
@@ -232,20 +229,13 @@ impl Amg {
 
     /// Forgets the current hierarchy: the next solve rebuilds it.
     pub(crate) fn invalidate(&mut self) {
-        self.age = 0;
+        self.reuse.invalidate();
     }
 
     /// Books a finished solve: its iteration count decides whether the hierarchy may serve
     /// the next one.
     pub(crate) fn record(&mut self, iterations: usize, fresh: bool, params: &AmgParams) {
-        if fresh {
-            self.age = 1;
-            self.fresh_iterations = iterations;
-        } else if iterations as Real > params.reuse_growth * self.fresh_iterations.max(1) as Real {
-            self.age = 0;
-        } else {
-            self.age += 1;
-        }
+        self.reuse.record(iterations, fresh, params.reuse_growth);
     }
 
     /// Builds the hierarchy for `a` (replacing the previous one, reusing its buffers).
@@ -258,13 +248,13 @@ impl Amg {
     /// run reuses the same hierarchy as the uninterrupted one.
     pub fn reuse_state(&self) -> Option<AmgReuseState> {
         let p = self.params?;
-        if self.age == 0 || !p.filter || p.reuse <= 1 {
+        if self.reuse.age == 0 || !p.filter || p.reuse <= 1 {
             return None;
         }
         let f = &self.ops[0];
         Some(AmgReuseState {
-            age: self.age,
-            fresh_iterations: self.fresh_iterations,
+            age: self.reuse.age,
+            fresh_iterations: self.reuse.fresh_iterations,
             level0: CsrMatrix {
                 n: f.nrows,
                 row_ptr: f.ptr.clone(),
@@ -299,8 +289,10 @@ impl Amg {
         f.col.clone_from(&m.col);
         f.val.clone_from(&m.val);
         self.build(None, params)?;
-        self.age = s.age;
-        self.fresh_iterations = s.fresh_iterations;
+        self.reuse = ReuseAge {
+            age: s.age,
+            fresh_iterations: s.fresh_iterations,
+        };
         Ok(())
     }
 
@@ -308,7 +300,7 @@ impl Amg {
     /// (everything below the filter is a function of it alone).
     fn build(&mut self, a: Option<&CsrMatrix>, params: &AmgParams) -> Result<(), LinearSolveError> {
         self.params = Some(*params);
-        self.age = 0;
+        self.reuse.invalidate();
         let mut l = 0;
         let mut tscale = std::mem::take(&mut self.q); // a reusable buffer
         loop {
